@@ -9,11 +9,17 @@ own choice, marked **gap** with the reason. docs/deviations.md collects the gaps
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import asdict, dataclass, fields, replace
 from typing import Literal
+
+from .errors import ConfigError
 
 Fusion = Literal["adaptive", "average", "gray", "gradient"]
 FUSIONS: tuple[str, ...] = ("adaptive", "average", "gray", "gradient")
+#: the classifiers a tracker can fuse: the paper's two auto-encoder classifiers (III.B) and
+#: caf-plus's correlation filter and colour model (docs/caf-plus.md)
+CLASSIFIERS: tuple[str, ...] = ("gray", "gradient", "dcf", "color")
+Estimate = Literal["max", "top-mean"]
 
 
 @dataclass(frozen=True)
@@ -70,28 +76,132 @@ class CAFConfig:
     init_iterations: int = 50
     init_learning_rate: float = 1.0
 
+    # --- caf-plus levers (docs/caf-plus.md). The defaults are the paper's tracker: every lever
+    # off, so CAFConfig() is `caf`; CAFConfig.plus() turns them on. ---------------------------
+    #: classifiers fused by Eq. (1)-(5), (8) when fusion = "adaptive" (M = len). The paper: the
+    #: two auto-encoder classifiers. "dcf" = correlation filter on HOG + intensity
+    #: (correlation_filter.py), "color" = colour histograms (color_model.py).
+    classifiers: tuple[str, ...] = ("gray", "gradient")
+    #: translation std of the transition as a fraction of the target's size sqrt(w h); 0 = use
+    #: transition_std's pixels (the paper's fixed random walk)
+    relative_translation_std: float = 0.0
+    #: scale and aspect std of the transition as fractions of the current scale / aspect;
+    #: 0 = use transition_std's absolute values
+    relative_scale_std: float = 0.0
+    relative_aspect_std: float = 0.0
+    #: fraction of the last frame's displacement added to every particle (constant velocity)
+    velocity: float = 0.0
+    #: fraction of the particles drawn around the correlation filter's peak (needs "dcf"), with
+    #: translation std seed_std x sqrt(w h)
+    seed_fraction: float = 0.0
+    seed_std: float = 0.05
+    #: aspect (h/w) kept within [a0 / bound, a0 * bound] of the first frame's a0; 0 = free
+    aspect_bound: float = 0.0
+    #: the box's scale from the DSST scale filter (scale_filter.py) at the estimated centre
+    scale_filter: bool = False
+    scale_count: int = 17
+    scale_step: float = 1.03
+    scale_learning_rate: float = 0.025
+    #: "max" = the particle of maximum weight (Algorithm 1); "top-mean" = the mean state of
+    #: the top_fraction particles by fused confidence
+    estimate: Estimate = "max"
+    #: update gate: below this max fused confidence the frame is not learned from (no new
+    #: positive, no fine-tuning, no filter / histogram update), so an occluder is not learned
+    update_gate: float = 0.0
+    #: fine-tuning positives keep the first frame's 10 positives (long-term memory) besides
+    #: the recent tracked patches
+    keep_first_positives: bool = False
+    # correlation filter (correlation_filter.py; values of DSST / Staple where they exist)
+    dcf_padding: float = 1.5  # window = target + padding x mean side, each way
+    dcf_cell: int = 4  # fHOG cell, pixels of the template
+    dcf_template_area: int = 96 * 96  # template pixels (the window is resampled to this area)
+    dcf_lambda: float = 1e-3
+    dcf_sigma_factor: float = 1.0 / 16
+    dcf_learning_rate: float = 0.01  # Staple learning_rate_cf
+    # colour model (color_model.py; Staple's values)
+    color_learning_rate: float = 0.04
+    color_inner: float = 0.2
+
     # --- misc ---------------------------------------------------------------------------
     seed: int = 0  # every random choice (particles, negatives) draws from this seed
     weights: str | None = None  # path to a weights .safetensors; None = the shipped weights
     threads: int | None = None  # torch intra-op threads; None = leave torch's default
 
     def replace(self, **changes) -> "CAFConfig":
-        """A copy with ``changes`` applied (validated)."""
+        """A copy with ``changes`` applied (validated); an unknown name raises :class:`ConfigError`."""
+        unknown = sorted(set(changes) - set(field_names()))
+        if unknown:
+            raise ConfigError(f"unknown CAFConfig parameter {unknown[0]!r}")
         return replace(self, **changes)
+
+    @classmethod
+    def plus(cls, **changes) -> "CAFConfig":
+        """The ``caf-plus`` preset (docs/caf-plus.md), with ``changes`` applied."""
+        return cls().replace(**{**PLUS, **changes})
 
     def to_dict(self) -> dict:
         return asdict(self)
 
     def __post_init__(self) -> None:
+        object.__setattr__(self, "classifiers", tuple(self.classifiers))
+        object.__setattr__(self, "transition_std", tuple(float(v) for v in self.transition_std))
         if self.fusion not in FUSIONS:
-            raise ValueError(f"fusion must be one of {FUSIONS}, got {self.fusion!r}")
+            raise ConfigError(f"fusion must be one of {FUSIONS}, got {self.fusion!r}")
         if self.num_particles < 2:
-            raise ValueError("num_particles must be at least 2")
+            raise ConfigError("num_particles must be at least 2")
         if not 0 < self.top_fraction <= 1:
-            raise ValueError("top_fraction must be in (0, 1]")
+            raise ConfigError("top_fraction must be in (0, 1]")
         if self.likelihood_sigma <= 0:
-            raise ValueError("likelihood_sigma must be > 0")
+            raise ConfigError("likelihood_sigma must be > 0")
         if self.patch_size != 32:
-            raise ValueError("patch_size must be 32: the auto-encoders take 32x32 = 1024 inputs")
+            raise ConfigError("patch_size must be 32: the auto-encoders take 32x32 = 1024 inputs")
         if len(self.transition_std) != 6:
-            raise ValueError("transition_std needs 6 values")
+            raise ConfigError("transition_std needs 6 values")
+        bad = [c for c in self.classifiers if c not in CLASSIFIERS]
+        if bad or not self.classifiers or len(set(self.classifiers)) != len(self.classifiers):
+            raise ConfigError(f"classifiers must be distinct names from {CLASSIFIERS}, got {self.classifiers!r}")
+        if self.fusion in ("gray", "gradient") and self.classifiers != ("gray", "gradient"):
+            raise ConfigError(f"fusion={self.fusion!r} runs one auto-encoder classifier; leave classifiers as is")
+        if self.fusion == "average" and len(self.classifiers) < 2:
+            raise ConfigError("fusion='average' needs at least two classifiers")
+        if self.seed_fraction and "dcf" not in self.classifiers:
+            raise ConfigError("seed_fraction > 0 seeds particles at the correlation filter's peak: add 'dcf' to classifiers")
+        for name in ("relative_translation_std", "relative_scale_std", "relative_aspect_std", "velocity",
+                     "seed_std", "update_gate", "dcf_learning_rate", "color_learning_rate", "scale_learning_rate"):
+            if not getattr(self, name) >= 0:
+                raise ConfigError(f"{name} must be >= 0")
+        if not 0 <= self.seed_fraction <= 1:
+            raise ConfigError("seed_fraction must be in [0, 1]")
+        if self.aspect_bound and self.aspect_bound < 1:
+            raise ConfigError("aspect_bound must be 0 (free) or >= 1")
+        if self.estimate not in ("max", "top-mean"):
+            raise ConfigError("estimate must be 'max' or 'top-mean'")
+        if self.dcf_cell < 1 or self.dcf_template_area < 16 * self.dcf_cell**2:
+            raise ConfigError("dcf_template_area must hold at least 4x4 cells")
+        if self.scale_count < 3 or self.scale_step <= 1:
+            raise ConfigError("scale_count must be >= 3 and scale_step > 1")
+        if self.dcf_padding <= 0 or self.dcf_lambda <= 0 or self.dcf_sigma_factor <= 0:
+            raise ConfigError("dcf_padding, dcf_lambda and dcf_sigma_factor must be > 0")
+
+
+def field_names() -> tuple[str, ...]:
+    """Every CAFConfig parameter name, in declaration order."""
+    return tuple(f.name for f in fields(CAFConfig))
+
+
+#: the caf-plus preset: CAFConfig.plus() = CAFConfig(**PLUS). Each value's reason and its
+#: ablation are in docs/caf-plus.md.
+PLUS: dict[str, object] = {
+    "classifiers": ("gray", "gradient", "dcf", "color"),
+    "num_particles": 400,
+    "relative_translation_std": 0.1,
+    "relative_scale_std": 0.01,
+    "relative_aspect_std": 0.0,
+    "transition_std": (0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
+    "velocity": 0.5,
+    "seed_fraction": 0.5,
+    "aspect_bound": 1.0,
+    "scale_filter": True,
+    "update_gate": 0.3,
+    "keep_first_positives": True,
+}

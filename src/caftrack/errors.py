@@ -29,3 +29,7 @@ class AnnotationError(CaftrackError, ValueError):
 
 class DatasetError(CaftrackError):
     """A dataset folder with missing images or sequences."""
+
+
+class ConfigError(CaftrackError, ValueError):
+    """A tracker parameter out of its range, or an unknown parameter or tracker variant."""

@@ -55,12 +55,20 @@ class ParticleFilter:
         self.states = self.states[idx]
         self.log_w = self._uniform_log_weights()
 
-    def propagate(self) -> torch.Tensor:
-        """Importance sampling step: (resample, then) add the Gaussian transition noise; returns the states."""
+    def propagate(self, std: torch.Tensor | None = None, drift: torch.Tensor | None = None) -> torch.Tensor:
+        """Importance sampling step: (resample, then) add the Gaussian transition noise; returns the states.
+
+        ``std`` replaces the filter's transition std for this frame (caf-plus: relative to the
+        target's size) and ``drift`` is added to every particle (caf-plus: velocity); the
+        paper's filter passes neither.
+        """
         if self.resample_every_frame:
             self.resample()
-        noise = torch.randn(self.states.shape, generator=self.gen, dtype=torch.float64) * self.std
+        scale = self.std if std is None else torch.as_tensor(std, dtype=torch.float64)
+        noise = torch.randn(self.states.shape, generator=self.gen, dtype=torch.float64) * scale
         self.states = self.states + noise
+        if drift is not None:
+            self.states = self.states + torch.as_tensor(drift, dtype=torch.float64)
         # keep scale and aspect positive so every particle is a proper box
         self.states[:, 2].clamp_(min=1e-3)
         self.states[:, 4].clamp_(min=1e-3)

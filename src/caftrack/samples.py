@@ -6,7 +6,7 @@ drawn; we follow DLT's code, which CAF builds on (docs/deviations.md):
 * first-frame positives: the target patch and its 8 neighbours shifted by one pixel
   (DLT ``samplePos_DLT``), plus the target once more = 10 patches;
 * online positives: the first frame's target patch plus the most recent tracked patches
-  (DLT keeps the last ``maxbasis = 10``);
+  (DLT keeps the last ``maxbasis = 10``); caf-plus also keeps all first-frame positives;
 * negatives: the target shifted by ``N(0, (size / spread)^2)`` in x and y, redrawn while the
   shift is within ``min_shift`` of the box size in both directions (DLT ``sampleNeg``).
 """
@@ -58,15 +58,18 @@ def negative_states(state: torch.Tensor, count: int, generator: torch.Generator,
 class SamplePool:
     """Positive patches for online fine-tuning: the first target patch + the last ``capacity - 1`` tracked ones."""
 
-    def __init__(self, first_patch: torch.Tensor, capacity: int = 10):
+    def __init__(self, first_patch: torch.Tensor, capacity: int = 10, long_term: torch.Tensor | None = None):
         self.first = first_patch
         self.recent: deque[torch.Tensor] = deque(maxlen=max(capacity - 1, 0))
+        #: caf-plus: the first frame's positives, kept for the whole run (long-term memory)
+        self.long_term = long_term
 
     def add(self, patch: torch.Tensor) -> None:
         self.recent.append(patch)
 
     def positives(self) -> torch.Tensor:
-        return torch.stack([self.first, *self.recent])
+        recent = torch.stack([self.first, *self.recent])
+        return recent if self.long_term is None else torch.cat([self.long_term, recent])
 
 
 def negative_patches(gray: torch.Tensor, state: torch.Tensor, count: int, generator: torch.Generator,

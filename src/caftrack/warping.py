@@ -22,6 +22,10 @@ import torch.nn.functional as F
 from .boxes import Box
 
 
+#: column of each parameter in a state row
+CX, CY, SCALE, ROTATION, ASPECT, SKEW = range(6)
+
+
 def box_to_state(box: Box, patch: int = 32) -> torch.Tensor:
     """0-based ``(x, y, w, h)`` box -> state ``(cx, cy, w/patch, 0, h/w, 0)`` (float64)."""
     x, y, w, h = (float(v) for v in box)
@@ -34,6 +38,14 @@ def state_to_box(state: torch.Tensor, patch: int = 32) -> Box:
     w = s * patch
     h = w * r
     return (cx - (w - 1) / 2, cy - (h - 1) / 2, w, h)
+
+
+def states_to_boxes(states: torch.Tensor, patch: int = 32) -> torch.Tensor:
+    """``(N, 6)`` states -> ``(N, 4)`` axis-aligned 0-based boxes, as :func:`state_to_box` (float64)."""
+    s = states.to(torch.float64)
+    w = s[:, SCALE] * patch
+    h = w * s[:, ASPECT]
+    return torch.stack([s[:, CX] - (w - 1) / 2, s[:, CY] - (h - 1) / 2, w, h], 1)
 
 
 def affine_matrices(states: torch.Tensor) -> torch.Tensor:

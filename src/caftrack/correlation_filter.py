@@ -1,0 +1,123 @@
+"""A discriminative correlation filter (DCF) on HOG + intensity: the third classifier of ``caf-plus``.
+
+The filter is the multi-channel linear ridge regression of MOSSE / DSST (Bolme et al. CVPR
+2010; Danelljan et al. BMVC 2014), solved per frequency in the Fourier domain:
+
+* features ``x_c`` (31 fHOG channels and the cell-mean intensity, :func:`window_features`) of
+  the search window, multiplied by a Hann window;
+* desired output ``y``: a Gaussian of std ``sigma_factor * sqrt(w h)`` (target size in cells),
+  peaked at zero displacement;
+* model ``A_c = Y conj(X_c)`` and ``B = sum_c X_c conj(X_c)``, learned on the first frame and
+  then updated as running averages with rate ``eta`` (``A <- (1 - eta) A + eta A_new``);
+* response to new features ``z``: ``r = real(IFFT(sum_c A_c Z_c / (B + lambda)))``, whose peak
+  is the target's displacement (one value per cell).
+
+:meth:`CorrelationFilter.read` turns the response into one confidence per particle: the
+response, interpolated (bicubic) at the particle's centre and divided by a running reference
+peak, clipped to [0, 1] (0 outside the window).
+"""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+
+from .hog import fhog
+from .search_window import SearchWindow
+
+
+def window_features(patch: np.ndarray, cell: int) -> np.ndarray:
+    """``(H, W[, 3])`` uint8 patch -> ``(H/cell, W/cell, 32)``: fHOG + cell-mean intensity - 0.5."""
+    gray = patch if patch.ndim == 2 else cv2.cvtColor(patch, cv2.COLOR_BGR2GRAY)
+    h, w = gray.shape
+    hog = fhog(patch, cell)
+    inten = gray.astype(np.float32).reshape(h // cell, cell, w // cell, cell).mean(axis=(1, 3)) / 255.0 - 0.5
+    return np.concatenate([hog, inten[..., None]], axis=2)
+
+
+def gaussian_label(shape: tuple[int, int], sigma: float) -> np.ndarray:
+    """``(H, W)`` Gaussian peaked at index (0, 0), wrapped around (zero displacement)."""
+    h, w = shape
+    dy = np.fft.fftfreq(h) * h
+    dx = np.fft.fftfreq(w) * w
+    return np.exp(-0.5 * (dy[:, None] ** 2 + dx[None, :] ** 2) / sigma**2)
+
+
+class CorrelationFilter:
+    """One target's filter; ``cell`` pixels per feature cell of the template."""
+
+    def __init__(self, template: tuple[int, int], target_cells: tuple[float, float], cell: int = 4,
+                 sigma_factor: float = 1.0 / 16, lam: float = 1e-3):
+        tw, th = template
+        if tw % cell or th % cell:
+            raise ValueError("template sides must be multiples of the cell size")
+        self.cell = cell
+        self.shape = (th // cell, tw // cell)
+        self.lam = lam
+        sigma = sigma_factor * float(np.sqrt(target_cells[0] * target_cells[1]))
+        self.yf = np.fft.rfft2(gaussian_label(self.shape, max(sigma, 0.25)))
+        self.hann = np.outer(np.hanning(self.shape[0] + 2)[1:-1], np.hanning(self.shape[1] + 2)[1:-1])
+        self.a: np.ndarray | None = None
+        self.b: np.ndarray | None = None
+        self.reference = 1.0
+
+    def _spectrum(self, patch: np.ndarray) -> np.ndarray:
+        feats = window_features(patch, self.cell) * self.hann[..., None]
+        return np.fft.rfft2(feats, axes=(0, 1))
+
+    def learn(self, patch: np.ndarray, rate: float = 1.0) -> None:
+        """Learn (``rate`` 1: from scratch) or blend in the window ``patch`` centred on the target."""
+        xf = self._spectrum(patch)
+        a = self.yf[..., None] * np.conj(xf)
+        b = (xf * np.conj(xf)).real.sum(-1)
+        if self.a is None or rate >= 1.0:
+            self.a, self.b = a, b
+        else:
+            self.a = (1 - rate) * self.a + rate * a
+            self.b = (1 - rate) * self.b + rate * b
+
+    def response(self, patch: np.ndarray) -> np.ndarray:
+        """``(Hc, Wc)`` response to ``patch``, shifted so that zero displacement is at (Hc//2, Wc//2)."""
+        if self.a is None:
+            raise RuntimeError("learn() before response()")
+        zf = self._spectrum(patch)
+        rf = (self.a * zf).sum(-1) / (self.b + self.lam)
+        r = np.fft.irfft2(rf, s=self.shape)
+        return np.fft.fftshift(r)
+
+    def peak(self, response: np.ndarray, window: SearchWindow) -> tuple[np.ndarray, float]:
+        """Image position ``(x, y)`` of the response's maximum (sub-cell by a parabola fit) and its value."""
+        hc, wc = response.shape
+        i, j = np.unravel_index(int(np.argmax(response)), response.shape)
+        di = _parabola(response[(i - 1) % hc, j], response[i, j], response[(i + 1) % hc, j])
+        dj = _parabola(response[i, (j - 1) % wc], response[i, j], response[i, (j + 1) % wc])
+        uv = self.cells_to_template(np.array([[j + dj, i + di]], dtype=np.float64))
+        return window.to_image(uv)[0], float(response[i, j])
+
+    def cells_to_template(self, ji: np.ndarray) -> np.ndarray:
+        """Response indices ``(col, row)`` -> template pixel coordinates."""
+        hc, wc = self.shape
+        tw, th = wc * self.cell, hc * self.cell
+        out = np.empty_like(ji)
+        out[:, 0] = (ji[:, 0] - wc // 2) * self.cell + (tw - 1) / 2
+        out[:, 1] = (ji[:, 1] - hc // 2) * self.cell + (th - 1) / 2
+        return out
+
+    def read(self, response: np.ndarray, window: SearchWindow, centers: np.ndarray) -> np.ndarray:
+        """Confidence per particle: response at each ``(N, 2)`` image centre / reference, in [0, 1]."""
+        hc, wc = self.shape
+        tw, th = wc * self.cell, hc * self.cell
+        uv = window.to_template(centers)
+        mx = ((uv[:, 0] - (tw - 1) / 2) / self.cell + wc // 2).astype(np.float32)
+        my = ((uv[:, 1] - (th - 1) / 2) / self.cell + hc // 2).astype(np.float32)
+        vals = cv2.remap(response.astype(np.float32), mx[None, :], my[None, :], cv2.INTER_CUBIC,
+                         borderMode=cv2.BORDER_CONSTANT, borderValue=0.0)[0]
+        return np.clip(vals / self.reference, 0.0, 1.0)
+
+
+def _parabola(left: float, mid: float, right: float) -> float:
+    """Offset of the vertex of the parabola through three equally spaced samples, in [-0.5, 0.5]."""
+    den = left - 2 * mid + right
+    if den >= 0:
+        return 0.0
+    return float(np.clip(0.5 * (left - right) / den, -0.5, 0.5))

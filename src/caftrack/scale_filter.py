@@ -1,0 +1,58 @@
+"""The DSST scale filter (Danelljan et al., BMVC 2014 / TPAMI 2017): ``caf-plus``'s scale estimate.
+
+Around the target centre, ``n`` patches of the target size times ``step ** k``
+(``k = -(n-1)/2 .. (n-1)/2``) are resampled to one small model size (at most ``max_area``
+pixels), described by fHOG and stacked as the columns of a ``(D, n)`` matrix, weighted by a Hann
+window over the scales. A one-dimensional correlation filter over the scale axis (the same
+ridge regression as :mod:`caftrack.correlation_filter`, per feature row) is trained with a
+Gaussian of std ``sigma_factor * sqrt(n)`` over the scales as desired output; the scale whose
+response is largest is the target's scale change since the last frame.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .hog import fhog_batch
+from .search_window import cut_patch
+
+
+class ScaleFilter:
+    def __init__(self, target_size: tuple[float, float], num_scales: int = 17, step: float = 1.03,
+                 sigma_factor: float = 0.25, lam: float = 1e-2, max_area: float = 512.0, cell: int = 4):
+        self.n = int(num_scales)
+        self.cell = cell
+        self.lam = lam
+        k = np.arange(self.n) - (self.n - 1) / 2
+        self.factors = step ** (-k)  # largest first, as DSST (only the order of the columns)
+        sigma = sigma_factor * np.sqrt(self.n)
+        self.yf = np.fft.fft(np.exp(-0.5 * k**2 / sigma**2))
+        self.hann = np.hanning(self.n + 2)[1:-1]
+        w, h = float(target_size[0]), float(target_size[1])
+        f = min(1.0, np.sqrt(max_area / (w * h)))
+        self.model = (max(2 * cell, int(round(w * f / cell)) * cell), max(2 * cell, int(round(h * f / cell)) * cell))
+        self.a: np.ndarray | None = None
+        self.b: np.ndarray | None = None
+
+    def _spectrum(self, frame: np.ndarray, center, size) -> np.ndarray:
+        patches = np.stack([cut_patch(frame, center, (size[0] * s, size[1] * s), self.model) for s in self.factors])
+        feats = fhog_batch(patches, self.cell).reshape(self.n, -1)  # (n, D)
+        return np.fft.fft(feats * self.hann[:, None], axis=0)  # over scales
+
+    def learn(self, frame: np.ndarray, center, size, rate: float = 1.0) -> None:
+        xf = self._spectrum(frame, center, size)
+        a = self.yf[:, None] * np.conj(xf)
+        b = (xf * np.conj(xf)).real.sum(1)
+        if self.a is None or rate >= 1.0:
+            self.a, self.b = a, b
+        else:
+            self.a = (1 - rate) * self.a + rate * a
+            self.b = (1 - rate) * self.b + rate * b
+
+    def estimate(self, frame: np.ndarray, center, size) -> float:
+        """Scale factor (about 1) that best explains the target of ``size`` at ``center``."""
+        if self.a is None:
+            raise RuntimeError("learn() before estimate()")
+        zf = self._spectrum(frame, center, size)
+        r = np.fft.ifft((self.a * zf).sum(1) / (self.b + self.lam)).real
+        return float(self.factors[int(np.argmax(r))])

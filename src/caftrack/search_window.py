@@ -1,0 +1,76 @@
+"""The search window: a fixed-size resampled view of the frame around the target.
+
+The correlation filter and the colour model of ``caf-plus`` (docs/caf-plus.md) work on one
+window per frame, ``template`` pixels wide and high, that shows ``size`` image pixels
+around ``center``. :class:`SearchWindow` is the affine map between the two
+(``u = k_x (x - c_x) + (T_w - 1) / 2``, likewise for ``y``) and cuts the window out of a frame
+(``cv2.getRectSubPix``, which repeats the border outside the frame, then an area-averaging
+``cv2.resize`` when it shrinks, so that large targets are not aliased).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+
+def window_around(center, size, template) -> "SearchWindow":
+    """A :class:`SearchWindow` whose image size is rounded to whole pixels (what is cut)."""
+    w = max(2, int(round(size[0])))
+    h = max(2, int(round(size[1])))
+    return SearchWindow((float(center[0]), float(center[1])), (float(w), float(h)),
+                        (int(template[0]), int(template[1])))
+
+
+@dataclass(frozen=True)
+class SearchWindow:
+    """``size`` = (width, height) in image pixels around ``center`` = (x, y); ``template`` =
+    (width, height) of the resampled window in pixels."""
+
+    center: tuple[float, float]
+    size: tuple[float, float]
+    template: tuple[int, int]
+
+    @property
+    def scale(self) -> tuple[float, float]:
+        """Template pixels per image pixel, (k_x, k_y)."""
+        return self.template[0] / self.size[0], self.template[1] / self.size[1]
+
+    def to_template(self, xy: np.ndarray) -> np.ndarray:
+        """``(N, 2)`` image points -> template points."""
+        kx, ky = self.scale
+        out = np.empty_like(np.asarray(xy, dtype=np.float64))
+        out[:, 0] = kx * (xy[:, 0] - self.center[0]) + (self.template[0] - 1) / 2
+        out[:, 1] = ky * (xy[:, 1] - self.center[1]) + (self.template[1] - 1) / 2
+        return out
+
+    def to_image(self, uv: np.ndarray) -> np.ndarray:
+        """``(N, 2)`` template points -> image points."""
+        kx, ky = self.scale
+        uv = np.asarray(uv, dtype=np.float64)
+        out = np.empty_like(uv)
+        out[:, 0] = (uv[:, 0] - (self.template[0] - 1) / 2) / kx + self.center[0]
+        out[:, 1] = (uv[:, 1] - (self.template[1] - 1) / 2) / ky + self.center[1]
+        return out
+
+    def cut(self, frame: np.ndarray) -> np.ndarray:
+        """The window's ``(T_h, T_w[, 3])`` pixels from ``frame`` (same dtype)."""
+        return cut_patch(frame, self.center, self.size, self.template)
+
+
+def cut_patch(frame: np.ndarray, center: tuple[float, float], size: tuple[float, float],
+              out_size: tuple[int, int]) -> np.ndarray:
+    """``size`` image pixels around ``center`` resampled to ``out_size`` = (w, h).
+
+    Bilinear when the patch is enlarged, area averaging when it shrinks; pixels outside the
+    frame repeat the border.
+    """
+    w = max(2, int(round(size[0])))
+    h = max(2, int(round(size[1])))
+    patch = cv2.getRectSubPix(frame, (w, h), (float(center[0]), float(center[1])))
+    if (w, h) == tuple(out_size):
+        return patch
+    interp = cv2.INTER_AREA if w > out_size[0] and h > out_size[1] else cv2.INTER_LINEAR
+    return cv2.resize(patch, tuple(int(v) for v in out_size), interpolation=interp)
