@@ -34,7 +34,8 @@ class StubTracker(Tracker):
     name = "stub"
     made: list = []
 
-    def __init__(self, **overrides):
+    def __init__(self, name="caf", **overrides):
+        self.tracker_name = name
         self.overrides = overrides
         StubTracker.made.append(self)
 

@@ -131,8 +131,8 @@ class CAFConfig:
         """A copy with ``changes`` applied (validated); an unknown name raises :class:`ConfigError`."""
         unknown = sorted(set(changes) - set(field_names()))
         if unknown:
-            raise ConfigError(f"unknown CAFConfig parameter {unknown[0]!r}")
-        return replace(self, **changes)
+            raise ConfigError(f"unknown CAFConfig parameter {unknown[0]!r}; valid: {', '.join(field_names())}")
+        return replace(self, **{k: _coerce(k, v) for k, v in changes.items()})
 
     @classmethod
     def plus(cls, **changes) -> "CAFConfig":
@@ -182,6 +182,26 @@ class CAFConfig:
             raise ConfigError("scale_count must be >= 3 and scale_step > 1")
         if self.dcf_padding <= 0 or self.dcf_lambda <= 0 or self.dcf_sigma_factor <= 0:
             raise ConfigError("dcf_padding, dcf_lambda and dcf_sigma_factor must be > 0")
+
+
+#: fields whose default is None and what they take otherwise
+_OPTIONAL = {"weights": str, "threads": int}
+
+
+def _coerce(name: str, value):
+    """``value`` as the type of field ``name``'s default (an int is accepted for a float), else
+    :class:`ConfigError`."""
+    default = getattr(CAFConfig, name, None)
+    kind = _OPTIONAL.get(name, type(default))
+    if value is None and name in _OPTIONAL:
+        return None
+    if kind is float and isinstance(value, int) and not isinstance(value, bool):
+        return float(value)
+    if kind is tuple and isinstance(value, list):
+        value = tuple(value)
+    if kind is int and isinstance(value, bool) or not isinstance(value, kind):
+        raise ConfigError(f"CAFConfig.{name} takes a {kind.__name__}, got {value!r}")
+    return value
 
 
 def field_names() -> tuple[str, ...]:

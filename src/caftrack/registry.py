@@ -1,11 +1,21 @@
-"""Named trackers for the benchmark: ``name -> factory(seed, threads=None) -> Tracker``.
+"""Named trackers, and variants of them as data.
 
-``caf`` is the paper's tracker (adaptive fusion, Eq. 1-5); ``caf-average``, ``caf-gray`` and
-``caf-gradient`` are its ablations (fixed 0.5/0.5 fusion; gray-image network only;
-gradient-image network only). ``opencv-*`` are the OpenCV baselines of
-:mod:`caftrack.baselines.opencv` (TLD, MIL and OAB = ``opencv-boosting`` are columns of the
-paper's Tables 1-2; CSK is approximated by ``opencv-csk``). The benchmark only ever uses the
-:class:`~caftrack.interface.Tracker` interface of what a factory returns.
+A **name** is a registry entry (:data:`ENTRIES`), optionally followed by parameter overrides
+in brackets, the way pytracking's parameter files and run ids make variants without code::
+
+    caf                              the paper's tracker (adaptive fusion, Eq. 1-5)
+    caf-average / caf-gray / caf-gradient
+                                     its ablations (fixed 0.5/0.5; one network only)
+    caf-plus                         the robust preset, CAFConfig.plus() (docs/caf-plus.md)
+    caf-plus[velocity=0,seed_fraction=0.2]
+    caf[num_particles=600]           any CAFConfig field, values as Python literals
+    opencv-csrt, opencv-kcf, ...     the OpenCV baselines (caftrack.baselines.opencv)
+
+:func:`parse` turns a name into a :class:`TrackerSpec` whose :attr:`~TrackerSpec.name` is
+canonical (overrides sorted, values normalised), so that ``bench`` resumes the same folder
+whatever order the overrides were typed in, and results folders are named after the variant.
+The benchmark only ever uses the :class:`~caftrack.interface.Tracker` interface of what
+:func:`make_tracker` returns.
 
 ``threads`` sets torch's intra-op threads for CAF (``CAFConfig.threads``; the runner passes 1
 when several jobs run in parallel, to avoid oversubscription); OpenCV trackers ignore it.
@@ -13,68 +23,203 @@ when several jobs run in parallel, to avoid oversubscription); OpenCV trackers i
 
 from __future__ import annotations
 
-from typing import Callable
+import ast
+from dataclasses import dataclass, field
+from typing import Any, Callable, Literal
 
-from .errors import CaftrackError
+from .errors import CaftrackError, ConfigError
 from .interface import Tracker
 
 Factory = Callable[..., Tracker]
+Family = Literal["caf", "opencv"]
 
 
-def _caf(fusion: str) -> Factory:
+@dataclass(frozen=True)
+class Entry:
+    """A registry entry: a tracker family and the settings that make this entry."""
+
+    family: Family
+    #: CAF: CAFConfig overrides on top of ``preset``; OpenCV: {"kind": ...}
+    settings: dict[str, Any] = field(default_factory=dict)
+    #: CAF: "paper" (CAFConfig()) or "plus" (CAFConfig.plus())
+    preset: str = "paper"
+    description: str = ""
+
+
+_OPENCV_KINDS = ("tld", "mil", "boosting", "kcf", "csk", "mosse", "medianflow", "csrt")
+
+#: every tracker name the benchmark knows, in report order
+ENTRIES: dict[str, Entry] = {
+    "caf": Entry("caf", {}, "paper", "CAF, adaptive fusion of the two auto-encoder classifiers (the paper)"),
+    "caf-average": Entry("caf", {"fusion": "average"}, "paper", "CAF with fixed 0.5/0.5 fusion"),
+    "caf-gray": Entry("caf", {"fusion": "gray"}, "paper", "CAF with the gray-image network only (DLT-like)"),
+    "caf-gradient": Entry("caf", {"fusion": "gradient"}, "paper", "CAF with the gradient-image network only"),
+    "caf-plus": Entry("caf", {}, "plus", "CAF+: four classifiers fused, size-relative motion, scale filter"),
+    **{f"opencv-{k}": Entry("opencv", {"kind": k}, description=f"OpenCV {k}") for k in _OPENCV_KINDS},
+}
+
+
+@dataclass(frozen=True)
+class TrackerSpec:
+    """A parsed tracker name: registry ``base`` plus CAFConfig ``overrides``."""
+
+    base: str
+    overrides: tuple[tuple[str, Any], ...] = ()
+
+    @property
+    def entry(self) -> Entry:
+        return ENTRIES[self.base]
+
+    @property
+    def family(self) -> Family:
+        return self.entry.family
+
+    @property
+    def name(self) -> str:
+        """Canonical name: ``base`` or ``base[k1=v1,k2=v2]`` with keys sorted."""
+        if not self.overrides:
+            return self.base
+        return f"{self.base}[{','.join(f'{k}={_format(v)}' for k, v in self.overrides)}]"
+
+    def config(self, seed: int = 0, threads: int | None = None):
+        """The :class:`~caftrack.config.CAFConfig` of a CAF spec (validated)."""
+        from .config import CAFConfig
+
+        if self.family != "caf":
+            raise ConfigError(f"{self.base} is not a CAF tracker")
+        e = self.entry
+        base = CAFConfig.plus() if e.preset == "plus" else CAFConfig()
+        changes = {**e.settings, **dict(self.overrides), "seed": int(seed)}
+        if threads is not None:
+            changes["threads"] = int(threads)
+        return base.replace(**changes)
+
+
+def _format(v: Any) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, tuple):
+        return "(" + ",".join(_format(x) for x in v) + ")"
+    if isinstance(v, str):
+        return v
+    return repr(v)
+
+
+def _value(text: str) -> Any:
+    t = text.strip()
+    low = t.lower()
+    if low in ("true", "false"):
+        return low == "true"
+    if low in ("none", "null"):
+        return None
+    if (t.startswith("(") and t.endswith(")")) or (t.startswith("[") and t.endswith("]")):
+        return tuple(_value(x) for x in split_top_level(t[1:-1]))
+    try:
+        v = ast.literal_eval(t)
+    except (ValueError, SyntaxError):
+        return t  # a bare word: a string value (e.g. fusion=average)
+    return v
+
+
+def split_top_level(text: str, sep: str = ",") -> list[str]:
+    """Split ``text`` on ``sep`` outside brackets and parentheses (tracker lists, override lists)."""
+    parts, depth, cur = [], 0, []
+    for ch in text:
+        if ch in "[(":
+            depth += 1
+        elif ch in "])":
+            depth -= 1
+        if ch == sep and depth == 0:
+            parts.append("".join(cur))
+            cur = []
+        else:
+            cur.append(ch)
+    parts.append("".join(cur))
+    return [p.strip() for p in parts if p.strip()]
+
+
+def parse(name: str) -> TrackerSpec:
+    """``"caf-plus[velocity=0]"`` -> :class:`TrackerSpec`; unknown names or parameters raise
+    :class:`~caftrack.errors.ConfigError` naming them."""
+    text = str(name).strip()
+    base, overrides = text, {}
+    if "[" in text:
+        if not text.endswith("]"):
+            raise ConfigError(f"tracker {text!r}: overrides go in brackets at the end, e.g. caf[num_particles=600]")
+        base, inner = text[:-1].split("[", 1)
+        base = base.strip()
+        for item in split_top_level(inner):
+            if "=" not in item:
+                raise ConfigError(f"tracker {text!r}: override {item!r} is not key=value")
+            k, v = item.split("=", 1)
+            overrides[k.strip()] = _value(v)
+    if base not in ENTRIES:
+        raise ConfigError(f"unknown tracker {base!r}; valid: {', '.join(ENTRIES)}")
+    spec = TrackerSpec(base, tuple(sorted(overrides.items())))
+    if overrides:
+        if spec.family != "caf":
+            raise ConfigError(f"tracker {text!r}: only CAF trackers take parameter overrides")
+        if "seed" in overrides or "threads" in overrides:
+            raise ConfigError(f"tracker {text!r}: seed and threads are set by the run, not the variant")
+        cfg = spec.config()  # validate names and values now, not inside a worker
+        # canonical values: as the config holds them (velocity=0 and velocity=0.0 are one variant)
+        spec = TrackerSpec(base, tuple((k, getattr(cfg, k)) for k, _ in spec.overrides))
+    return spec
+
+
+def is_caf(name: str) -> bool:
+    """Whether ``name`` is a CAF tracker (its runs log fusion weights, paper Fig. 7); False for a
+    name the registry does not know (e.g. a published tracker's results folder)."""
+    try:
+        return parse(name).family == "caf"
+    except ConfigError:
+        return False
+
+
+def check_names(names) -> list[str]:
+    """Canonical names of ``names``, raising :class:`CaftrackError` on an unknown one."""
+    return [parse(n).name for n in names]
+
+
+def _caf_factory(spec: TrackerSpec) -> Factory:
     def factory(seed: int = 0, threads: int | None = None) -> Tracker:
         from .tracker import CAFTracker  # lazy: pulls in torch
 
-        overrides = {"fusion": fusion, "seed": int(seed)}
-        if threads is not None:
-            overrides["threads"] = int(threads)
-        tracker = CAFTracker(**overrides)
-        return tracker
+        return CAFTracker(spec.config(seed, threads))
 
-    factory.__doc__ = f"CAF with fusion={fusion!r}"
     return factory
 
 
-def _opencv(kind: str) -> Factory:
+def _opencv_factory(kind: str) -> Factory:
     def factory(seed: int = 0, threads: int | None = None) -> Tracker:
         from .baselines.opencv import OpenCVTracker
 
         return OpenCVTracker(kind, seed=seed)
 
-    factory.__doc__ = f"OpenCV {kind} tracker"
     return factory
 
 
-#: every tracker name the benchmark knows, in report order
+#: name -> factory(seed, threads) for the plain registry names (tests substitute entries here)
 TRACKERS: dict[str, Factory] = {
-    "caf": _caf("adaptive"),
-    "caf-average": _caf("average"),
-    "caf-gray": _caf("gray"),
-    "caf-gradient": _caf("gradient"),
-    **{f"opencv-{k}": _opencv(k) for k in ("tld", "mil", "boosting", "kcf", "csk", "mosse", "medianflow", "csrt")},
+    n: (_caf_factory(TrackerSpec(n)) if e.family == "caf" else _opencv_factory(e.settings["kind"]))
+    for n, e in ENTRIES.items()
 }
 
 
-def is_caf(name: str) -> bool:
-    """Whether ``name`` is a CAF variant (its runs log fusion weights, paper Fig. 7)."""
-    return name == "caf" or name.startswith("caf-")
-
-
-def check_names(names) -> list[str]:
-    """Return ``names`` as a list, raising :class:`CaftrackError` on an unknown one."""
-    names = list(names)
-    bad = [n for n in names if n not in TRACKERS]
-    if bad:
-        raise CaftrackError(f"unknown tracker {bad[0]!r}; valid: {', '.join(TRACKERS)}")
-    return names
-
-
 def make_tracker(name: str, seed: int = 0, threads: int | None = None) -> Tracker:
-    """A fresh tracker ``name`` (see :data:`TRACKERS`) seeded with ``seed``; its ``.name`` is ``name``."""
-    check_names([name])
-    tracker = TRACKERS[name](seed=seed, threads=threads)
+    """A fresh tracker ``name`` (a registry name or variant) seeded with ``seed``; its ``.name`` is
+    the canonical name."""
+    spec = parse(name)
+    if spec.overrides:
+        tracker = _caf_factory(spec)(seed=seed, threads=threads)
+    else:
+        tracker = TRACKERS[spec.base](seed=seed, threads=threads)
     try:
-        tracker.name = name
+        tracker.name = spec.name
     except AttributeError:  # pragma: no cover - a read-only name property
         pass
     return tracker
+
+
+__all__ = ["ENTRIES", "Entry", "TrackerSpec", "TRACKERS", "check_names", "is_caf", "make_tracker", "parse",
+           "split_top_level", "CaftrackError"]

@@ -17,7 +17,7 @@ from ..errors import CaftrackError
 @click.command("bench")
 @click.option("--root", required=True, type=click.Path(path_type=Path), help="OTB sequences folder (<Seq>/img, groundtruth_rect.txt).")
 @click.option("--subset", default="available", show_default=True, help="otb2013, otb100, available, or a comma list of sequence names.")
-@click.option("--trackers", default="caf", show_default=True, help="Comma list of registry names (caf, caf-gray, opencv-kcf, ...).")
+@click.option("--trackers", default="caf", show_default=True, help="Comma list of registry names (caf, caf-plus, opencv-kcf, ...) or variants with CAFConfig overrides, e.g. 'caf[num_particles=600]'.")
 @click.option("--out", "runs", required=True, type=click.Path(path_type=Path), help="Run folder RUNS.")
 @click.option("--seeds", default=1, show_default=True, type=int, help="Number of seeds per job (0..K-1).")
 @click.option("--workers", default=1, show_default=True, type=int, help="Parallel jobs.")
@@ -30,9 +30,9 @@ def bench(root, subset, trackers, runs, seeds, workers, executor, scheduler, att
     """Run TRACKERS on the SUBSET of ROOT into OUT; rerunning resumes (finished jobs are skipped)."""
     from ..bench.datasets import load_otb
     from ..bench.runner import resolve_attributes, run_benchmark
-    from ..registry import check_names
+    from ..registry import check_names, split_top_level
 
-    names = check_names([t.strip() for t in trackers.split(",") if t.strip()])
+    names = check_names(split_top_level(trackers))
     if not names:
         raise CaftrackError("--trackers names no tracker")
     if scheduler and executor != "dask":

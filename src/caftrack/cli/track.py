@@ -1,4 +1,5 @@
-"""``caftrack track``: run the CAF tracker over a folder of images, an OTB sequence or a video.
+"""``caftrack track``: run a tracker (CAF by default, any registry name) over a folder of images,
+an OTB sequence or a video.
 
 The loop itself is :func:`caftrack.io.run_loop.run_tracker` (shared with ``examples/demo.py``).
 """
@@ -29,6 +30,9 @@ from ..config import FUSIONS
               help="Annotated video (.mp4 or .avi): tracked box, ground truth, frame number, fusion weights.")
 @click.option("--log", type=click.Path(dir_okay=False, path_type=Path), default=None,
               help="Per-frame CSV log (frame number, 0-based box x0,y0,w,h, confidence, the two fusion weights, updated, seconds).")
+@click.option("--tracker", "tracker_name", default="caf", show_default=True,
+              help="Registry name: caf (the paper), caf-plus (recommended), caf-average, caf-gray, caf-gradient, "
+              "opencv-csrt, opencv-kcf, ... or a variant such as 'caf-plus[num_particles=300]'.")
 @click.option("--seed", type=int, default=None, help="Random seed (particles, negative samples). Default 0.")
 @click.option("--fusion", type=click.Choice(FUSIONS), default=None,
               help="adaptive = the paper's Eq. (5) (default); average = fixed 0.5/0.5; gray / gradient = one network only.")
@@ -37,7 +41,7 @@ from ..config import FUSIONS
 @click.option("--particles", type=click.IntRange(min=2), default=None, help="Number of particles (paper: 1000).")
 @click.option("--frames", "max_frames", type=click.IntRange(min=1), default=None,
               help="Track only the first N frames.")
-def track(source, box_text, out, video, log, seed, fusion, weights, particles, max_frames):
+def track(source, box_text, out, video, log, tracker_name, seed, fusion, weights, particles, max_frames):
     """Track one target through SOURCE and write its boxes.
 
     SOURCE is a folder of images (.jpg/.jpeg/.png/.bmp, natural order), an OTB sequence folder
@@ -47,10 +51,14 @@ def track(source, box_text, out, video, log, seed, fusion, weights, particles, m
     so far are written, then the command exits with status 2.
     """
     from ..boxes import parse_box
-    from ..errors import BoxError
+    from ..errors import BoxError, ConfigError
     from ..io.frames import open_source
     from ..io.run_loop import run_tracker
+    from ..registry import parse
 
+    spec = parse(tracker_name)
+    if spec.family != "caf" and (fusion or weights or particles):
+        raise ConfigError(f"--fusion, --weights and --particles apply to CAF trackers, not {spec.name}")
     box = None
     if box_text is not None:
         try:
@@ -70,7 +78,7 @@ def track(source, box_text, out, video, log, seed, fusion, weights, particles, m
         overrides["weights"] = str(weights)
     if particles is not None:
         overrides["num_particles"] = particles
-    tracker = make_tracker(**overrides)
+    tracker = make_tracker(spec.name, **overrides)
 
     result = run_tracker(
         tracker, src, box, max_frames=max_frames, results_path=out, log_path=log, video_path=video,
@@ -82,11 +90,20 @@ def track(source, box_text, out, video, log, seed, fusion, weights, particles, m
         raise result.error
 
 
-def make_tracker(**overrides):
-    """The tracker ``track`` runs: ``CAFTracker(**overrides)`` (overrides are CAFConfig fields).
+def make_tracker(name: str = "caf", **overrides):
+    """The tracker ``track`` runs: registry ``name`` with CAFConfig ``overrides`` (CAF) or only a
+    ``seed`` (OpenCV).
 
     A module-level function so that tests can substitute a stand-in.
     """
+    from .. import registry
+
+    spec = registry.parse(name)
+    seed = int(overrides.pop("seed", 0))
+    if spec.family != "caf":
+        return registry.make_tracker(spec.name, seed=seed)
     from ..tracker import CAFTracker
 
-    return CAFTracker(**overrides)
+    tracker = CAFTracker(spec.config(seed).replace(**overrides))
+    tracker.name = spec.name if not overrides else tracker.name
+    return tracker
