@@ -1,0 +1,96 @@
+"""caf-plus end to end, and the paper's caf held to its recorded boxes.
+
+* ``caf`` and its three ablations must give exactly the boxes they gave before caf-plus
+  existed (``fixtures/caf-cardark100-boxes.txt``, recorded from the code before any caf-plus
+  lever was added: threads=1, seed 0, shipped weights);
+* ``caf-plus`` on the bundled clip (bar from measurement: mean IoU 0.926 / 0.918 / 0.926 with
+  seeds 0 / 1 / 2);
+* on OTB Deer (fast motion and blur, in ../shared), where the paper's random walk loses the
+  target, caf-plus keeps it.
+"""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from caftrack import CAFConfig, CAFTracker
+from caftrack.bench.datasets import load_folder_sequence, load_otb_sequence
+from caftrack.boxes import iou_many
+from caftrack.config import PLUS
+from caftrack.registry import make_tracker
+
+ROOT = Path(__file__).resolve().parents[1]
+CLIP = ROOT / "data" / "clips" / "CarDark-100"
+FIXTURE = ROOT / "tests" / "fixtures" / "caf-cardark100-boxes.txt"
+
+
+@pytest.fixture(scope="module")
+def clip():
+    seq = load_folder_sequence(CLIP / "img", CLIP / "groundtruth_rect.txt", name="CarDark-100")
+    return seq, [seq.read_frame(i) for i in range(len(seq))]
+
+
+def _boxes(tracker, frames, box):
+    return np.array([r.box for r, _ in tracker.track(frames, box)])
+
+
+def _recorded() -> dict[str, np.ndarray]:
+    rows: dict[str, list] = {}
+    for line in FIXTURE.read_text().splitlines():
+        if line.startswith("#") or not line.strip():
+            continue
+        fusion, _, *box = line.split()
+        rows.setdefault(fusion, []).append([float(v) for v in box])
+    return {k: np.array(v) for k, v in rows.items()}
+
+
+@pytest.mark.parametrize("fusion", ["adaptive", "average", "gray", "gradient"])
+def test_caf_boxes_are_unchanged(clip, fusion):
+    seq, frames = clip
+    want = _recorded()[fusion]
+    got = _boxes(CAFTracker(fusion=fusion, threads=1), frames[: len(want)], seq.init_box())
+    assert got.shape == want.shape
+    assert np.abs(got - want).max() < 1e-3  # the fixture has 6 decimals
+
+
+def test_plus_preset_values_and_names():
+    cfg = CAFConfig.plus()
+    for key, value in PLUS.items():
+        assert getattr(cfg, key) == value
+    assert CAFTracker(cfg).name == "caf-plus" and CAFTracker().name == "caf"
+    assert make_tracker("caf-plus").config == cfg
+    assert make_tracker("caf-plus[num_particles=300]").config == cfg.replace(num_particles=300)
+    assert CAFConfig.plus(velocity=0.0).velocity == 0.0
+
+
+def test_plus_tracks_the_clip_and_reports_four_weights(clip):
+    seq, frames = clip
+    results = [r for r, _ in CAFTracker(CAFConfig.plus(threads=1)).track(frames, seq.init_box())]
+    boxes = np.array([r.box for r in results])
+    assert iou_many(boxes, seq.ground_truth).mean() > 0.85
+    for r in results[1:]:
+        w = [r.info[f"weight_{c}"] for c in ("gray", "gradient", "dcf", "color")]
+        assert min(w) >= 0 and sum(w) == pytest.approx(1.0)
+        assert 0.0 <= r.confidence <= 1.0
+        # fixed aspect (aspect_bound = 1): the first frame's h / w
+        assert r.box[3] / r.box[2] == pytest.approx(23 / 29)
+
+
+def test_plus_is_deterministic(clip):
+    seq, frames = clip
+    a = _boxes(CAFTracker(CAFConfig.plus(seed=2, threads=1)), frames[:15], seq.init_box())
+    b = _boxes(CAFTracker(CAFConfig.plus(seed=2, threads=1)), frames[:15], seq.init_box())
+    c = _boxes(CAFTracker(CAFConfig.plus(seed=3, threads=1)), frames[:15], seq.init_box())
+    assert (a == b).all() and not (a == c).all()
+
+
+@pytest.mark.slow
+def test_plus_keeps_a_fast_blurred_target_that_caf_loses(shared_dir):
+    # Deer: a deer's head jumping 20-40 px per frame with motion blur (OTB attributes MB, FM).
+    # Measured over the 71 frames: caf 0.05 mean IoU (lost by frame 10), caf-plus 0.73.
+    seq = load_otb_sequence(shared_dir / "data" / "otb" / "sequences", "Deer")
+    frames = [seq.read_frame(i) for i in range(len(seq))]
+    plus = iou_many(_boxes(CAFTracker(CAFConfig.plus(threads=1)), frames, seq.init_box()), seq.ground_truth).mean()
+    caf = iou_many(_boxes(CAFTracker(num_particles=300, threads=1), frames, seq.init_box()), seq.ground_truth).mean()
+    assert plus > 0.5 and plus > caf + 0.3, (plus, caf)
