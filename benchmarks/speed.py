@@ -1,17 +1,26 @@
 #!/usr/bin/env python
-"""Speed of the CAF tracker on a real OTB sequence, per stage.
+"""Speed of caftrack's trackers on a real OTB sequence: per stage, and side by side in one run.
 
-Tracks SEQUENCE (default Car4 from ../shared/data/otb/sequences, else the bundled CarDark-100 clip) with the
-paper's configuration (1000 particles, updates on) and prints, over the frames after the first,
-the median, 90th percentile and spread (IQR) of milliseconds per frame for each stage of
-Algorithm 1 - warping, features, network forward, fusion + particle weights, fine-tuning - and
-the total, frames/s, the share of frames with an update, the torch thread count and the load.
-Image decoding is excluded (it is I/O, not tracking).
+Tracks SEQUENCE (default Car4 from ../shared/data/otb/sequences, else the bundled CarDark-100
+clip) from frames held in memory (image decoding is I/O, not tracking, and is excluded) and
+prints, over the frames after the first, the median, 90th percentile and spread (IQR) of
+milliseconds per frame for each stage the tracker reports (CAF: warping, features, network
+forward, fusion + particle weights, fine-tuning; caf-plus also the search window + correlation
+filter and the other classifiers' read-out), the total, frames/s, the share of frames with an
+update, the torch thread count and the load.
 
-    python benchmarks/speed.py [--sequence Car4] [--frames N] [--threads N] [--particles 1000]
+    python benchmarks/speed.py [--tracker caf-plus] [--sequence Car4] [--frames N] [--threads N]
+    python benchmarks/speed.py --tracker caf --vs opencv-csrt,opencv-kcf --rounds 3
+    python benchmarks/speed.py --tracker caf-plus --long 10000      # memory over a long run
 
-This is a benchmark, not a test: shared machines are noisy, so compare figures as ratios
-measured in the same run.
+``--vs`` tracks the same frames with each tracker in turn, alternating over ``--rounds`` rounds
+(A B C, A B C, ...), and prints each one's median and p90 ms per frame per round and the ratio
+of its frame rate to the first tracker's, as the median over the rounds. Compare speeds only as
+ratios measured in one run: these machines are noisy. ``--long N`` tracks a synthetic N-frame
+video (a textured square drifting over a textured background) and prints the resident memory
+(RSS) every N/10 frames.
+
+This is a benchmark, not a test.
 """
 
 from __future__ import annotations
@@ -19,6 +28,7 @@ from __future__ import annotations
 import argparse
 import os
 import platform
+import resource
 import sys
 import time
 from pathlib import Path
@@ -30,8 +40,10 @@ sys.path.insert(0, str(ROOT / "src"))
 
 from caftrack.bench.datasets import load_folder_sequence, load_otb_sequence  # noqa: E402
 from caftrack.boxes import iou_many  # noqa: E402
+from caftrack.registry import make_tracker, split_top_level  # noqa: E402
 
-STAGES = ("warp", "features", "forward", "fusion", "update", "total")
+#: stage names in the order they happen; a tracker reports the ones it has in info["timings"]
+STAGES = ("detect", "warp", "features", "forward", "cues", "fusion", "update", "total")
 
 
 def find_sequence(name: str):
@@ -43,50 +55,136 @@ def find_sequence(name: str):
     return load_folder_sequence(clip / "img", clip / "groundtruth_rect.txt", name="CarDark-100")
 
 
+def track_once(name: str, frames, box, seed: int, threads: int | None):
+    """Per-frame seconds (updates only), per-stage ms rows, boxes, update count, init seconds."""
+    tracker = make_tracker(name, seed=seed, threads=threads)
+    t0 = time.perf_counter()
+    tracker.init(frames[0], box)
+    init_s = time.perf_counter() - t0
+    seconds, stages, boxes, updates = [], [], [tuple(box)], 0
+    for frame in frames[1:]:
+        t0 = time.perf_counter()
+        res = tracker.update(frame)
+        seconds.append(time.perf_counter() - t0)
+        timings = res.info.get("timings", {})
+        stages.append({k: v * 1e3 for k, v in timings.items()})
+        boxes.append(res.box)
+        updates += bool(res.info.get("updated", False))
+    return np.asarray(seconds), stages, np.asarray(boxes), updates, init_s
+
+
+def header(args, n) -> None:
+    import torch
+
+    print(f"# torch {torch.__version__}, threads={torch.get_num_threads()}, cpu={platform.processor() or platform.machine()}, "
+          f"cores={os.cpu_count()}, load average={os.getloadavg()[0]:.2f}")
+
+
+def per_stage(args, seq, frames) -> None:
+    n = len(frames)
+    seconds, stages, boxes, updates, init_s = track_once(args.tracker, frames, seq.init_box(), args.seed, args.threads)
+    print(f"# {args.tracker} speed: {seq.name}, {n} frames ({n - 1} timed)")
+    header(args, n)
+    print(f"# init: {init_s * 1e3:.0f} ms")
+    print(f"{'stage':<10}{'median ms':>11}{'p90 ms':>9}{'IQR ms':>9}{'mean ms':>9}")
+    have = bool(stages and stages[0])
+    names = [s for s in STAGES if have and s in stages[0]] or ["total"]
+    for name in names:
+        col = np.asarray([row[name] for row in stages]) if have else seconds * 1e3
+        q1, q3 = np.percentile(col, [25, 75])
+        print(f"{name:<10}{np.median(col):>11.2f}{np.percentile(col, 90):>9.2f}{q3 - q1:>9.2f}{col.mean():>9.2f}")
+    ms = seconds * 1e3
+    print(f"frames/s (update wall time): median {1e3 / np.median(ms):.1f}, mean {1e3 / ms.mean():.1f}")
+    print(f"updates: {updates} of {n - 1} frames ({100 * updates / (n - 1):.1f}%)")
+    print(f"mean IoU over these frames: {iou_many(boxes, seq.ground_truth[:n]).mean():.3f}")
+
+
+def compare(args, seq, frames) -> None:
+    names = [args.tracker] + split_top_level(args.vs)
+    n = len(frames)
+    print(f"# one-run comparison: {seq.name}, {n} frames ({n - 1} timed), {args.rounds} rounds, order {' '.join(names)}")
+    header(args, n)
+    med = {k: [] for k in names}
+    p90 = {k: [] for k in names}
+    for r in range(args.rounds):
+        for name in names:
+            seconds, _, boxes, updates, _ = track_once(name, frames, seq.init_box(), args.seed, args.threads)
+            ms = seconds * 1e3
+            med[name].append(float(np.median(ms)))
+            p90[name].append(float(np.percentile(ms, 90)))
+            print(f"round {r + 1} {name:<22} median {med[name][-1]:7.2f} ms  p90 {p90[name][-1]:7.2f} ms  "
+                  f"mean IoU {iou_many(boxes, seq.ground_truth[:n]).mean():.3f}", flush=True)
+    print(f"{'tracker':<24}{'median ms':>10}{'p90 ms':>9}{'frames/s':>10}{'x ' + names[0]:>14}")
+    base = np.median(med[names[0]])
+    for name in names:
+        m = float(np.median(med[name]))
+        print(f"{name:<24}{m:>10.2f}{np.median(p90[name]):>9.2f}{1e3 / m:>10.1f}{base / m:>14.2f}")
+    print(f"(frame-rate ratio of {names[0]} to each: " + ", ".join(f"{n_}: {np.median(med[n_]) / base:.2f}x" for n_ in names[1:]) + ")")
+
+
+def long_run(args) -> None:
+    """A synthetic N-frame video; RSS every N/10 frames (memory must stay flat)."""
+    import cv2
+
+    rng = np.random.default_rng(0)
+    h, w = 240, 320
+    bg = cv2.resize(rng.integers(0, 256, (30, 40, 3), dtype=np.uint8), (w, h), interpolation=cv2.INTER_CUBIC)
+    tex = cv2.resize(rng.integers(0, 256, (8, 10, 3), dtype=np.uint8), (40, 32), interpolation=cv2.INTER_NEAREST)
+
+    def frame(i):
+        img = bg.copy()
+        x = int(140 + 80 * np.sin(i / 50.0))
+        y = int(100 + 50 * np.cos(i / 70.0))
+        img[y:y + 32, x:x + 40] = tex
+        return img, (float(x), float(y), 40.0, 32.0)
+
+    tracker = make_tracker(args.tracker, seed=args.seed, threads=args.threads)
+    f0, b0 = frame(0)
+    tracker.init(f0, b0)
+    step = max(1, args.long // 10)
+    print(f"# {args.tracker}: {args.long} synthetic frames, RSS every {step}")
+    t0 = time.perf_counter()
+    for i in range(1, args.long):
+        tracker.update(frame(i)[0])
+        if i % step == 0 or i == args.long - 1:
+            rss = _rss_mb()
+            print(f"frame {i:>6}  RSS {rss:8.1f} MB  {i / (time.perf_counter() - t0):6.1f} frames/s", flush=True)
+
+
+def _rss_mb() -> float:
+    try:
+        with open("/proc/self/statm") as fh:
+            return int(fh.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 2**20
+    except OSError:  # not Linux: peak RSS instead
+        return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--tracker", default="caf", help="registry name or variant (caf, caf-plus, 'caf[num_particles=600]', opencv-csrt ...)")
     ap.add_argument("--sequence", default="Car4")
     ap.add_argument("--frames", type=int, default=None, help="first N frames (default: all)")
     ap.add_argument("--threads", type=int, default=None, help="torch threads (default: torch's choice)")
-    ap.add_argument("--particles", type=int, default=1000)
-    ap.add_argument("--fusion", default="adaptive")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--vs", default=None, help="comma list of trackers to compare with --tracker in one run")
+    ap.add_argument("--rounds", type=int, default=3)
+    ap.add_argument("--long", type=int, default=None, help="track a synthetic N-frame video and print RSS")
     args = ap.parse_args()
 
     import torch
 
-    from caftrack import CAFTracker
-
     if args.threads:
         torch.set_num_threads(args.threads)
+    if args.long:
+        long_run(args)
+        return
     seq = find_sequence(args.sequence)
     n = len(seq) if args.frames is None else min(args.frames, len(seq))
     frames = [seq.read_frame(i) for i in range(n)]
-    tracker = CAFTracker(num_particles=args.particles, fusion=args.fusion, seed=args.seed)
-    t0 = time.perf_counter()
-    tracker.init(frames[0], seq.init_box())
-    init_s = time.perf_counter() - t0
-    rows, boxes, updates = [], [seq.init_box()], 0
-    for frame in frames[1:]:
-        res = tracker.update(frame)
-        rows.append([res.info["timings"][k] for k in STAGES])
-        boxes.append(res.box)
-        updates += res.info["updated"]
-    ms = np.asarray(rows) * 1e3
-    print(f"# CAF speed: {seq.name}, {n} frames ({n - 1} timed), {args.particles} particles, fusion={args.fusion}")
-    print(f"# torch {torch.__version__}, threads={torch.get_num_threads()}, cpu={platform.processor() or platform.machine()}, "
-          f"cores={os.cpu_count()}, load average={os.getloadavg()[0]:.2f}")
-    print(f"# init (first-frame fine-tuning): {init_s * 1e3:.0f} ms")
-    print(f"{'stage':<10}{'median ms':>11}{'p90 ms':>9}{'IQR ms':>9}{'mean ms':>9}")
-    for j, name in enumerate(STAGES):
-        col = ms[:, j]
-        q1, q3 = np.percentile(col, [25, 75])
-        print(f"{name:<10}{np.median(col):>11.2f}{np.percentile(col, 90):>9.2f}{q3 - q1:>9.2f}{col.mean():>9.2f}")
-    total = ms[:, -1]
-    print(f"frames/s: median {1e3 / np.median(total):.1f}, mean {1e3 / total.mean():.1f}")
-    print(f"updates: {updates} of {n - 1} frames ({100 * updates / (n - 1):.1f}%)")
-    ious = iou_many(np.asarray(boxes), seq.ground_truth[:n])
-    print(f"mean IoU over these frames: {ious.mean():.3f}")
+    if args.vs:
+        compare(args, seq, frames)
+    else:
+        per_stage(args, seq, frames)
 
 
 if __name__ == "__main__":

@@ -45,6 +45,8 @@ class CAFConfig:
     #: Gap: Eq. (4) divides by |u_j - u| * sigma_j^2, which is 0 for identical means or
     #: identical particles. Both factors are floored at this epsilon (see fusion.py).
     fusion_eps: float = 1e-6
+    #: caf-plus: Eq. (4)'s distance |u_j - u| floored at this many state units (pixels); 0 = eps
+    fusion_distance_floor: float = 0.0
 
     # --- online update (III.C, IV.A) ----------------------------------------------------
     update_threshold: float = 0.8  # IV.A "confidence threshold was set to 0.8" (tau)
@@ -105,6 +107,10 @@ class CAFConfig:
     #: "max" = the particle of maximum weight (Algorithm 1); "top-mean" = the mean state of
     #: the top_fraction particles by fused confidence
     estimate: Estimate = "max"
+    #: re-detection: when the last frame's max fused confidence was below this, the correlation
+    #: filter searches a 3x3 grid of windows around the prediction (each offset by half a
+    #: window) and the frame uses the window with the strongest peak; 0 = off
+    redetect_below: float = 0.0
     #: update gate: below this max fused confidence the frame is not learned from (no new
     #: positive, no fine-tuning, no filter / histogram update), so an occluder is not learned
     update_gate: float = 0.0
@@ -170,6 +176,8 @@ class CAFConfig:
                      "seed_std", "update_gate", "dcf_learning_rate", "color_learning_rate", "scale_learning_rate"):
             if not getattr(self, name) >= 0:
                 raise ConfigError(f"{name} must be >= 0")
+        if not 0 <= self.redetect_below <= 1:
+            raise ConfigError("redetect_below must be in [0, 1]")
         if not 0 <= self.seed_fraction <= 1:
             raise ConfigError("seed_fraction must be in [0, 1]")
         if self.aspect_bound and self.aspect_bound < 1:
