@@ -21,6 +21,7 @@ COMMANDS = {
     "score": ("caftrack.cli.score", "score"),
     "bench": ("caftrack.cli.bench", "bench"),
     "report": ("caftrack.cli.report", "report"),
+    "vot": ("caftrack.cli.vot", "vot"),
 }
 
 
