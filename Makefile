@@ -13,7 +13,13 @@ $(STAMP): pyproject.toml
 	$(PY) -m pip install --quiet --upgrade pip
 	# The CPU build of torch 2.13.0 (an unpinned torch would pull a multi-GB CUDA build).
 	$(PY) -m pip install --quiet torch==2.13.0
-	$(PY) -m pip install --quiet -e '.[test]'
+	$(PY) -m pip install --quiet -e '.[test,toolkits]'
+	# vot-toolkit requires opencv-python, whose cv2 replaces the contrib build's (no CSRT, no
+	# legacy trackers): remove it and lay the contrib build's files down again.
+	$(PY) -m pip uninstall --quiet -y opencv-python
+	$(PY) -m pip install --quiet --force-reinstall --no-deps \
+		"opencv-contrib-python-headless==$$($(PY) -c 'import importlib.metadata as m; print(m.version("opencv-contrib-python-headless"))')"
+	$(PY) -c 'import cv2; cv2.TrackerCSRT_create; cv2.legacy.TrackerMOSSE_create'
 	touch $(STAMP)
 
 test: $(STAMP)
