@@ -168,11 +168,13 @@ def _attribute_lookup(attributes, names: Iterable[str], sequences: Mapping[str, 
     return {n: table.get(n, frozenset()) for n in names}
 
 
-def _find_results_file(results_dir: Path, tracker: str, name: str) -> Path:
-    path = results_dir / f"{name}.txt"
+def _find_results_file(results_dir: Path, tracker: str, name: str, fmt: str = "otb") -> Path:
+    from .formats import file_name
+
+    path = results_dir / file_name(name, fmt)
     if path.is_file():
         return path
-    lower = f"{name}.txt".lower()
+    lower = path.name.lower()
     for p in results_dir.iterdir():
         if p.name.lower() == lower and p.is_file():
             return p
@@ -201,8 +203,12 @@ def score_results_dir(
     subset: str | Iterable[str] = "otb2013",
     attributes: str | Mapping[str, frozenset[str]] | None = "otb2013",
     tracker: str | None = None,
+    fmt: str = "otb",
 ) -> TrackerScore:
     """Score a folder of ``<Seq>.txt`` OPE results (1-based ``x,y,w,h`` lines, as published).
+
+    ``fmt`` names the folder's layout (:mod:`caftrack.bench.formats`: ``otb``, ``got10k`` or
+    ``pysot``), which decides the file name of each target (got10k says ``Jogging.1``).
 
     ``annotations`` is a folder of toolkit ``<Seq>.txt`` ground truth (full length; Tiger1 is
     sliced to its OPE frames 6-354) scored over ``subset`` (see :func:`otb_names`;
@@ -211,6 +217,9 @@ def score_results_dir(
     names the flag table (``"otb2013"``/``"otb100"``), or is a mapping, or ``None`` to use the
     sequences' own flags. A missing results file raises :class:`DatasetError`.
     """
+    from .formats import check_format, file_name
+
+    check_format(fmt)
     results_dir = Path(results_dir)
     tracker = tracker or results_dir.name
     if not results_dir.is_dir():
@@ -223,7 +232,7 @@ def score_results_dir(
             pool = dict.fromkeys(otb_names("otb2013") + otb_names("otb100"))
             names = [
                 n for n in pool
-                if (ann_dir / f"{n}.txt").is_file() and (results_dir / f"{n}.txt").is_file()
+                if (ann_dir / f"{n}.txt").is_file() and (results_dir / file_name(n, fmt)).is_file()
             ]
             if not names:
                 raise DatasetError(f"tracker {tracker}: no OTB results in {results_dir} with annotations in {ann_dir}")
@@ -238,7 +247,7 @@ def score_results_dir(
         gts = {n: s.ground_truth for n, s in seqs.items()}
     scores = {}
     for name, gt in gts.items():
-        path = _find_results_file(results_dir, tracker, name)
+        path = _find_results_file(results_dir, tracker, name, fmt)
         try:
             boxes = read_boxes(path)
         except AnnotationError as exc:

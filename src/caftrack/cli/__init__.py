@@ -1,4 +1,4 @@
-"""The ``caftrack`` command line: ``track``, ``train``, ``score``, ``bench``, ``report``.
+"""The ``caftrack`` command line: ``track``, ``train``, ``score``, ``bench``, ``report``, ``export``, ``vot``.
 
 Each sub-command lives in its own module and is imported only when it runs, so that
 ``caftrack --help`` is fast. Errors that come from bad input (:class:`CaftrackError`) are
@@ -22,6 +22,7 @@ COMMANDS = {
     "bench": ("caftrack.cli.bench", "bench"),
     "report": ("caftrack.cli.report", "report"),
     "vot": ("caftrack.cli.vot", "vot"),
+    "export": ("caftrack.cli.export", "export"),
 }
 
 

@@ -88,14 +88,16 @@ def _table(ts) -> str:
 @click.option("--attributes", type=click.Choice(["otb2013", "otb100"]), default="otb2013",
               show_default=True, help="Attribute flag table.")
 @click.option("--json", "as_json", is_flag=True, help="Print JSON: overall, per-attribute and per-sequence scores.")
-def score(results_dir: Path, annotations: Path | None, subset: str, attributes: str, as_json: bool) -> None:
+@click.option("--format", "fmt", type=click.Choice(["otb", "got10k", "pysot"]), default="otb", show_default=True,
+              help="Layout of RESULTS_DIR (got10k names Jogging-1 'Jogging.1'); see caftrack export.")
+def score(results_dir: Path, annotations: Path | None, subset: str, attributes: str, as_json: bool, fmt: str) -> None:
     """Score a folder of OTB results (<Seq>.txt, 1-based x,y,w,h) with the OTB toolkit's OPE rules."""
     from ..bench.scoring import score_results_dir
 
     if not results_dir.is_dir():
         raise DatasetError(f"results folder {results_dir} not found")
     ann = annotations if annotations is not None else _default_annotations(results_dir)
-    ts = score_results_dir(results_dir, ann, subset=subset, attributes=attributes)
+    ts = score_results_dir(results_dir, ann, subset=subset, attributes=attributes, fmt=fmt)
     if as_json:
         click.echo(json.dumps(_as_json(ts, subset), indent=2))
     else:
