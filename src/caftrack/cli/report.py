@@ -19,11 +19,18 @@ import click
 @click.option("--out", required=True, type=click.Path(path_type=Path), help="Report folder.")
 @click.option("--fusion-seqs", default="", help="Comma list of sequences whose CAF fusion weights to plot (e.g. CarDark).")
 @click.option("--no-plots", is_flag=True, help="Skip the success/precision PNGs.")
-def report(runs, published, annotations, root, out, fusion_seqs, no_plots):
-    """Score RUNS (plus --published trackers on the same sequences) and write OUT/report.md."""
+@click.option("--no-html", is_flag=True, help="Skip OUT/index.html (with its thumbnails and fusion plots).")
+def report(runs, published, annotations, root, out, fusion_seqs, no_plots, no_html):
+    """Score RUNS (plus --published trackers on the same sequences) and write OUT/report.md and
+    OUT/index.html (a self-contained page: plots, tables, thumbnails, fusion weights)."""
     from ..bench.report import build_report, write_report
 
     rep = build_report(runs, published=published, annotations=annotations, root=root)
     seqs = [s.strip() for s in fusion_seqs.split(",") if s.strip()]
     path = write_report(rep, out, runs=runs, fusion_seqs=seqs, plots=not no_plots)
     click.echo(f"{len(rep.columns)} trackers on {len(rep.sequences)} sequences: {path}")
+    if not no_html:
+        from ..bench.html_report import write_html
+
+        page = write_html(rep, out, runs=runs, root=root, annotations=annotations, fusion_seqs=seqs)
+        click.echo(f"page: {page}")

@@ -1,0 +1,321 @@
+"""``index.html``: the report of :mod:`caftrack.bench.report` as one page to look at.
+
+The page is self-contained: inline CSS, no script, no font or file from the network; every image
+is a file beside it (``plots/*.png`` and ``fusion/*.png`` as :func:`~caftrack.bench.report.write_report`
+names them, ``thumbs/*.jpg``), referenced by a relative path, so the report folder can be
+copied, zipped or served as it is. Sections:
+
+* overall success and precision plots (Figs. 4-5 style);
+* Table 1 (precision at 20 px) and Table 2 (success AUC), ``score/rank`` cells, the best bold;
+* frames/s and the spread over seeds;
+* the per-attribute plots;
+* per sequence: a thumbnail of the first frame with the ground-truth box the trackers start
+  from, one of the last frame with every tracker's final box (colours as in the legend) and the
+  ground truth (white), and each tracker's AUC / precision (the best bold);
+* the fusion-weight curves (Fig. 7 style) of the CAF trackers of the run, from their
+  ``<Seq>.frames.csv`` logs.
+"""
+
+from __future__ import annotations
+
+import html
+import math
+import os
+import time
+from pathlib import Path
+from typing import Sequence as Seq
+
+import numpy as np
+
+from ..errors import CaftrackError
+from ..io.atomic import atomic_write_text
+from .datasets import ATTRIBUTE_NAMES, ATTRIBUTES
+from .report import ROWS, NDIGITS, Report, _seed_stats, rank_scores
+
+THUMB_WIDTH = 320
+
+_CSS = """
+body { font-family: -apple-system, "Segoe UI", Helvetica, Arial, sans-serif; margin: 0 auto; max-width: 1400px;
+       padding: 0 24px 48px; color: #1d1d1f; background: #fff; }
+h1 { font-size: 26px; margin: 24px 0 4px; } h2 { font-size: 20px; margin: 32px 0 8px; border-bottom: 1px solid #ddd; }
+p.meta, p.note { color: #555; margin: 4px 0; } p.note { color: #8a4b00; }
+table { border-collapse: collapse; font-size: 13px; margin: 8px 0; }
+th, td { border: 1px solid #d0d0d0; padding: 3px 7px; text-align: right; white-space: nowrap; }
+th { background: #f3f3f3; } td.l, th.l { text-align: left; } tr:nth-child(even) td { background: #fafafa; }
+td strong { color: #000; }
+.scroll { overflow-x: auto; }
+.plots { display: flex; flex-wrap: wrap; gap: 12px; align-items: flex-start; }
+.plots figure { margin: 0; flex: 0 1 600px; } .plots img { width: 100%; height: auto; border: 1px solid #eee; }
+.pair { display: flex; gap: 8px; flex: 0 1 604px; } .pair figure { flex: 1 1 0; }
+.plots.small figure { flex: 0 1 395px; }
+figcaption { font-size: 12px; color: #555; text-align: center; }
+.thumb { display: block; border: 1px solid #ccc; }
+.legend span { display: inline-block; margin: 2px 10px 2px 0; font-size: 13px; }
+.sw { display: inline-block; width: 12px; height: 12px; margin-right: 4px; vertical-align: -1px; border: 1px solid #555; }
+"""
+
+
+def _e(text) -> str:
+    return html.escape(str(text), quote=True)
+
+
+def _palette(n: int) -> list[tuple[int, int, int]]:
+    """``n`` distinct RGB colours (matplotlib's tab10 then tab20b)."""
+    from matplotlib import colormaps
+
+    base = [colormaps["tab10"](i)[:3] for i in range(10)] + [colormaps["tab20b"](i)[:3] for i in range(20)]
+    return [tuple(int(round(255 * c)) for c in base[i % len(base)]) for i in range(n)]
+
+
+def _hex(rgb) -> str:
+    return "#%02x%02x%02x" % tuple(rgb)
+
+
+def _img(src: str, alt: str, width: int | None = None, cls: str | None = None) -> str:
+    w = f' width="{width}"' if width else ""
+    c = f' class="{cls}"' if cls else ""
+    return f'<img src="{_e(src)}" alt="{_e(alt)}"{w}{c}>'
+
+
+def _score_cells(vals: Seq[float], ndigits: int = NDIGITS) -> list[str]:
+    """``score/rank`` cells, rank 1 in bold, NaN as ``-`` (the paper's layout)."""
+    out = []
+    for v, r in zip(vals, rank_scores(vals, ndigits)):
+        if r is None:
+            out.append("<td>-</td>")
+        else:
+            cell = f"{float(v):.{ndigits}f}/{r}"
+            out.append(f"<td><strong>{cell}</strong></td>" if r == 1 else f"<td>{cell}</td>")
+    return out
+
+
+def _table(report: Report, metric: str) -> str:
+    head = "".join(f"<th>{_e(c.name)}</th>" for c in report.columns)
+    rows = []
+    for row, n, vals in report.table(metric):
+        label = "Overall" if row == "Overall" else f'<abbr title="{_e(ATTRIBUTE_NAMES[row])}">{row}</abbr>'
+        cells = "".join(_score_cells(vals)) if n else "".join("<td>-</td>" for _ in vals)
+        rows.append(f'<tr><td class="l">{label} ({n})</td>{cells}</tr>')
+    return f'<div class="scroll"><table><tr><th class="l"></th>{head}</tr>{"".join(rows)}</table></div>'
+
+
+def _speed_table(report: Report) -> str:
+    rows = []
+    for c in report.columns:
+        if c.source != "run":
+            continue  # published results carry no timings and no seeds
+        fps = "-" if math.isnan(c.fps) else f"{c.fps:.1f}"
+        if c.seed_scores:
+            am, asd, k = _seed_stats(c, "auc")
+            pm, psd, _ = _seed_stats(c, "precision")
+            cells = [fps, str(k), f"{am:.3f}", f"{asd:.3f}" if k > 1 else "-", f"{pm:.3f}", f"{psd:.3f}" if k > 1 else "-"]
+        else:
+            cells = [fps, "-", "-", "-", "-", "-"]
+        rows.append(f'<tr><td class="l">{_e(c.name)}</td>' + "".join(f"<td>{x}</td>" for x in cells) + "</tr>")
+    head = "".join(f"<th>{h}</th>" for h in ("mean frames/s", "seeds", "AUC mean", "AUC std", "P@20 mean", "P@20 std"))
+    return f'<table><tr><th class="l">tracker</th>{head}</tr>{"".join(rows)}</table>'
+
+
+def _plot_figure(out: Path, fname: str, caption: str) -> str:
+    """A figure linking to its full-size image, or ``""`` when the file is not there."""
+    if not (out / fname).is_file():
+        return ""
+    return f'<figure><a href="{_e(fname)}">{_img(fname, caption)}</a><figcaption>{_e(caption)}</figcaption></figure>'
+
+
+# ----------------------------------------------------------------------------- sequences
+
+
+def _load_sequences(names, runs, root, annotations) -> dict:
+    """``name -> Sequence`` for the names whose frames can be found (thumbnails); others left out."""
+    from .datasets import load_otb_sequence
+    from .runner import read_manifest
+
+    manifest = read_manifest(runs) if runs is not None else {}
+    root = Path(root) if root else (Path(manifest["root"]) if manifest.get("root") else None)
+    ann = annotations or manifest.get("annotations")
+    out = {}
+    if root is None or not root.is_dir():
+        return out
+    for n in names:
+        try:
+            out[n] = load_otb_sequence(root, n, attributes=None, annotations=ann)
+        except CaftrackError:
+            continue
+    return out
+
+
+def _column_results(col, runs, name: str) -> Path | None:
+    from .runner import results_path
+
+    if col.source == "run":
+        return results_path(Path(runs), col.name, name, 0) if runs is not None else None
+    return Path(col.source) / col.name.split(" (")[0] / f"{name}.txt"
+
+
+def _thumbnail(image: np.ndarray, boxes, out: Path) -> None:
+    """``image`` scaled to :data:`THUMB_WIDTH` px with ``boxes`` = [(0-based box, RGB, width)]."""
+    import cv2
+
+    if image.ndim == 2:
+        image = cv2.cvtColor(image, cv2.COLOR_GRAY2BGR)
+    scale = THUMB_WIDTH / image.shape[1]
+    small = cv2.resize(image, (THUMB_WIDTH, max(1, int(round(image.shape[0] * scale)))), interpolation=cv2.INTER_AREA)
+    for box, rgb, width in boxes:
+        if box is None or not np.all(np.isfinite(box)) or box[2] <= 0 or box[3] <= 0:
+            continue
+        x, y, w, h = (float(v) * scale for v in box)
+        cv2.rectangle(small, (int(round(x)), int(round(y))), (int(round(x + w)), int(round(y + h))),
+                      (int(rgb[2]), int(rgb[1]), int(rgb[0])), width, lineType=cv2.LINE_AA)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    ok, buf = cv2.imencode(".jpg", small, [cv2.IMWRITE_JPEG_QUALITY, 88])
+    if not ok:  # pragma: no cover - OpenCV always encodes a uint8 BGR image
+        raise CaftrackError(f"cannot encode thumbnail {out}")
+    tmp = out.with_name(f".{out.name}.tmp")
+    tmp.write_bytes(buf.tobytes())
+    os.replace(tmp, out)
+
+
+def _sequence_section(report: Report, out: Path, runs, root, annotations, colors) -> str:
+    from ..io.results import read_boxes
+
+    seqs = _load_sequences(report.sequences, runs, root, annotations)
+    head = "".join(f'<th colspan="2">{_e(c.name)}</th>' for c in report.columns)
+    sub = "".join("<th>AUC</th><th>P@20</th>" for _ in report.columns)
+    rows = []
+    for n in report.sequences:
+        attrs = ",".join(a for a in ATTRIBUTES if a in report.attributes.get(n, ())) or "-"
+        first = last = '<td class="l">frames not found</td>'
+        seq = seqs.get(n)
+        if seq is not None:
+            try:
+                gt_first, gt_last = seq.ground_truth[0], seq.ground_truth[-1]
+                f1 = f"thumbs/{n}_first.jpg"
+                _thumbnail(seq.read_frame(0), [(gt_first, (255, 255, 255), 2)], out / f1)
+                finals = []
+                for c, rgb in zip(report.columns, colors):
+                    p = _column_results(c, runs, n)
+                    if p is not None and p.is_file():
+                        b = read_boxes(p)
+                        finals.append((b[-1] if len(b) else None, rgb, 1))
+                fl = f"thumbs/{n}_last.jpg"
+                _thumbnail(seq.read_frame(len(seq) - 1), [(gt_last, (255, 255, 255), 3)] + finals, out / fl)
+                first = f"<td>{_img(f1, f'{n}: first frame, ground truth', cls='thumb')}</td>"
+                last = f"<td>{_img(fl, f'{n}: frame {len(seq)}, final boxes', cls='thumb')}</td>"
+            except CaftrackError as exc:
+                first = last = f'<td class="l">{_e(exc)}</td>'
+        aucs = [c.score.sequences[n].auc for c in report.columns]
+        precs = [c.score.sequences[n].precision20 for c in report.columns]
+        best_a, best_p = np.nanmax(aucs), np.nanmax(precs)
+        cells = []
+        for a, p in zip(aucs, precs):
+            cells.append(f"<td><strong>{a:.3f}</strong></td>" if round(a, 3) == round(best_a, 3) else f"<td>{a:.3f}</td>")
+            cells.append(f"<td><strong>{p:.3f}</strong></td>" if round(p, 3) == round(best_p, 3) else f"<td>{p:.3f}</td>")
+        rows.append(f'<tr><td class="l">{_e(n)}</td><td class="l">{attrs}</td>{first}{last}{"".join(cells)}</tr>')
+    legend = "".join(
+        f'<span><i class="sw" style="background:{_hex(rgb)}"></i>{_e(c.name)}</span>' for c, rgb in zip(report.columns, colors)
+    )
+    legend += '<span><i class="sw" style="background:#fff"></i>ground truth</span>'
+    return (
+        f'<p class="legend">{legend}</p><div class="scroll"><table>'
+        f'<tr><th class="l" rowspan="2">sequence</th><th class="l" rowspan="2">attributes</th>'
+        f'<th rowspan="2">first frame (ground truth)</th><th rowspan="2">last frame (final boxes)</th>{head}</tr>'
+        f'<tr>{sub}</tr>{"".join(rows)}</table></div>'
+    )
+
+
+def _fusion_section(report: Report, out: Path, runs, fusion_seqs) -> str:
+    from ..io.fusion_plot import plot_fusion_weights
+    from ..io.track_log import read_track_log
+    from ..registry import is_caf
+    from .runner import frames_log_path
+
+    if runs is None:
+        return '<p class="meta">No run folder: no per-frame logs.</p>'
+    seqs = list(fusion_seqs) if fusion_seqs else list(report.sequences)
+    figs = []
+    for c in report.columns:
+        if c.source != "run" or not is_caf(c.name):
+            continue
+        for s in seqs:
+            p = frames_log_path(Path(runs), c.name, s, 0)
+            if not p.is_file():
+                continue
+            rows = read_track_log(p)
+            if not any(math.isfinite(r.weight_gray) for r in rows):
+                continue
+            fname = f"fusion/{c.name}_{s}.png"
+            if not (out / fname).is_file():
+                plot_fusion_weights(rows, out / fname, title=f"{c.name}: fusion weights, {s}")
+            figs.append(_plot_figure(out, fname, f"{c.name}, {s}"))
+    if not figs:
+        return '<p class="meta">No CAF per-frame logs with fusion weights in this run.</p>'
+    return f'<div class="plots small">{"".join(figs)}</div>'
+
+
+# ----------------------------------------------------------------------------- the page
+
+
+def write_html(
+    report: Report,
+    out: str | os.PathLike,
+    runs: str | os.PathLike | None = None,
+    root: str | os.PathLike | None = None,
+    annotations: str | os.PathLike | None = None,
+    fusion_seqs: Seq[str] = (),
+    title: str = "OTB one-pass evaluation",
+) -> Path:
+    """Write ``out/index.html`` (and its thumbnails and fusion plots) for ``report``.
+
+    The success/precision plots are the ones :func:`~caftrack.bench.report.write_report` wrote
+    into ``out/plots`` (a section says so when there are none). Frames for the thumbnails come
+    from ``root`` (default: the run's ``manifest.json``). Returns the page's path.
+    """
+    from importlib.metadata import PackageNotFoundError, version
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    colors = _palette(len(report.columns))
+    try:
+        ver = version("caftrack")
+    except PackageNotFoundError:  # pragma: no cover
+        ver = "?"
+    counts = report.counts()
+    parts = [
+        "<!DOCTYPE html>",
+        '<html lang="en"><head><meta charset="utf-8">',
+        '<meta name="viewport" content="width=device-width, initial-scale=1">',
+        f"<title>{_e(title)}</title><style>{_CSS}</style></head><body>",
+        f"<h1>{_e(title)}</h1>",
+        f'<p class="meta">{len(report.columns)} trackers on {len(report.sequences)} sequences: '
+        f'{_e(", ".join(report.sequences))}. Scored with the OTB toolkit v1.0 rules; cells are '
+        f"<code>score/rank</code>, the best in bold. caftrack {_e(ver)}, {time.strftime('%Y-%m-%d %H:%M')}.</p>",
+    ]
+    parts += [f'<p class="note">note: {_e(n)}</p>' for n in report.notes]
+
+    overall = _plot_figure(out, "plots/success_Overall.png", "Success plot, all sequences") + _plot_figure(
+        out, "plots/precision_Overall.png", "Precision plot, all sequences"
+    )
+    parts.append("<h2>Success and precision (Figs. 4-5)</h2>")
+    parts.append(f'<div class="plots">{overall}</div>' if overall else '<p class="meta">Plots not drawn (--no-plots).</p>')
+    parts += ["<h2>Table 1. Precision (at 20 px)</h2>", _table(report, "precision")]
+    parts += ["<h2>Table 2. Success rate (AUC)</h2>", _table(report, "auc")]
+    parts += ["<h2>Speed and seeds</h2>", _speed_table(report)]
+
+    pairs = []
+    for row in ROWS[1:]:
+        if counts[row]:
+            pair = "".join(
+                _plot_figure(out, f"plots/{kind}_{row}.png", f"{kind}, {ATTRIBUTE_NAMES[row]} ({counts[row]})")
+                for kind in ("success", "precision")
+            )
+            if pair:
+                pairs.append(f'<div class="pair">{pair}</div>')
+    parts.append("<h2>Per attribute</h2>")
+    parts.append(f'<div class="plots">{"".join(pairs)}</div>' if pairs else '<p class="meta">No per-attribute plots.</p>')
+    parts += ["<h2>Per sequence</h2>", _sequence_section(report, out, runs, root, annotations, colors)]
+    parts += ["<h2>Fusion weights of the CAF trackers (Fig. 7)</h2>", _fusion_section(report, out, runs, fusion_seqs)]
+    parts.append("</body></html>")
+    path = out / "index.html"
+    atomic_write_text(path, "\n".join(parts) + "\n", mkdir=True)
+    return path
