@@ -29,8 +29,12 @@ CLIP = ROOT / "data" / "clips" / "CarDark-100"
 BIN = Path(sys.executable).parent
 
 
-def _need_vot():
+def _need_trax():
     pytest.importorskip("trax", reason="vot-trax not installed (pip install 'caftrack[toolkits]')")
+
+
+def _need_vot():
+    _need_trax()
     pytest.importorskip("vot", reason="vot-toolkit not installed (pip install 'caftrack[toolkits]')")
 
 
@@ -190,7 +194,7 @@ def _reason(out: bytes) -> str:
     ],
 )
 def test_malformed_message_closes_with_reason(message, close, expect):
-    _need_vot()
+    _need_trax()
     s = _Server()
     s.send(message, close=close)
     rc, out, err = s.finish()
@@ -200,7 +204,7 @@ def test_malformed_message_closes_with_reason(message, close, expect):
 
 
 def test_tracker_errors_close_with_reason(frame_file, tmp_path):
-    _need_vot()
+    _need_trax()
     # a box that lies outside the frame: the tracker's BoxError becomes the quit reason
     s = _Server()
     s.send(f'@@TRAX:initialize "500,500,10,10"\n@@TRAX:frame "file://{frame_file}"\n')
@@ -226,7 +230,7 @@ def test_tracker_errors_close_with_reason(frame_file, tmp_path):
 
 
 def test_clean_quit_and_unknown_tracker(frame_file):
-    _need_vot()
+    _need_trax()
     s = _Server()
     s.send(f'@@TRAX:initialize "72,125,29,23"\n@@TRAX:frame "file://{frame_file}"\n')
     assert s.readline().startswith(b"@@TRAX:state")
