@@ -33,3 +33,12 @@ class DatasetError(CaftrackError):
 
 class ConfigError(CaftrackError, ValueError):
     """A tracker parameter out of its range, or an unknown parameter or tracker variant."""
+
+
+class OutputError(CaftrackError):
+    """An output path (results, log, video, run folder, weights) that cannot be written."""
+
+
+class TrainingError(CaftrackError, ValueError):
+    """Training input that cannot train a network (wrong dtype, range, shape, NaN, a damaged
+    archive member), a hyper-parameter out of its range, or a loss that stopped being finite."""

@@ -4,6 +4,12 @@ A reader never sees a half-written file: the target is either the old file or th
 new one. The temporary file is named ``.<name>.<random>.tmp`` next to ``<name>`` (hidden, and
 matched by the benchmark runner's leftover clean-up ``.<Seq>.*``); it gets mode ``0o644`` before
 it replaces the target, and it is removed if anything fails (the target is then untouched).
+
+:class:`PartialFile` is the streaming form, for outputs written as a run goes (boxes, per-frame
+logs): lines go to ``.<name>.partial`` next to the target, flushed after each write, so that a
+killed run leaves what it had written there; :meth:`PartialFile.commit` moves it onto the target.
+Opening one is also the check that the target can be written: it fails at once, before any
+work, with an :class:`~caftrack.errors.OutputError` naming the path.
 """
 
 from __future__ import annotations
@@ -13,6 +19,8 @@ import tempfile
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Iterator
+
+from ..errors import OutputError
 
 
 @contextmanager
@@ -48,3 +56,77 @@ def atomic_write_text(path: str | os.PathLike, text: str, *, mkdir: bool = False
         with open(tmp, "w", encoding="utf-8", newline="\n") as fh:
             fh.write(text)
     return path
+
+
+def _reason(exc: OSError) -> str:
+    return exc.strerror or exc.__class__.__name__
+
+
+class PartialFile:
+    """A text file written line by line into ``.<name>.partial`` beside ``path``, then moved onto
+    ``path`` by :meth:`commit` (atomically, ``os.replace``) or removed by :meth:`abort`.
+
+    ``what`` names the output in messages (``"results file"``, ``"log"``). Creating it makes the
+    missing parent folders and opens the partial file, so an unwritable path fails here with an
+    :class:`OutputError`, before any work is done. Each :meth:`write` is flushed to the
+    operating system, so a killed process leaves everything written so far in :attr:`partial`.
+    An existing target is left alone until :meth:`commit` replaces it.
+    """
+
+    def __init__(self, path: str | os.PathLike, what: str = "output", header: str | None = None) -> None:
+        self.path = Path(path)
+        self.what = what
+        self.partial = self.path.with_name(f".{self.path.name}.partial")
+        self.lines = 0
+        self._fh = None
+        if self.path.is_dir():
+            raise OutputError(f"{what} {self.path} cannot be written: it is a folder")
+        try:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            self._fh = open(self.partial, "w", encoding="utf-8", newline="\n")
+        except OSError as exc:
+            raise OutputError(f"{what} {self.path} cannot be written: {_reason(exc)}") from None
+        if header is not None:
+            self.write(header)
+            self.lines = 0
+
+    def write(self, text: str) -> None:
+        """Append ``text`` (whole lines, ending in ``\\n``) and flush it."""
+        try:
+            self._fh.write(text)
+            self._fh.flush()
+        except OSError as exc:
+            raise OutputError(f"{self.what} {self.path}: writing {self.partial.name} failed: {_reason(exc)}") from None
+        self.lines += text.count("\n")
+
+    @property
+    def closed(self) -> bool:
+        return self._fh is None or self._fh.closed
+
+    def commit(self) -> Path:
+        """Close, ``fsync`` and move the partial file onto :attr:`path`; returns the path.
+
+        If the move fails, the partial file stays where it is (nothing written is lost) and an
+        :class:`OutputError` says where the lines are.
+        """
+        try:
+            self._fh.flush()
+            os.fsync(self._fh.fileno())
+            self._fh.close()
+            os.chmod(self.partial, 0o644)
+            os.replace(self.partial, self.path)
+        except OSError as exc:
+            if not self._fh.closed:
+                self._fh.close()
+            raise OutputError(f"{self.what} {self.path} cannot be written ({_reason(exc)}); its {self.lines} "
+                              f"lines are kept in {self.partial}") from None
+        return self.path
+
+    def abort(self) -> None:
+        """Close and remove the partial file; the target is untouched."""
+        if self._fh is not None and not self._fh.closed:
+            self._fh.close()
+        try:
+            os.unlink(self.partial)
+        except OSError:
+            pass

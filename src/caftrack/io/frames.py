@@ -29,6 +29,7 @@ import numpy as np
 
 from ..boxes import Box
 from ..errors import AnnotationError, FrameError
+from .images import read_image_file
 from .results import read_boxes
 
 #: image file suffixes a folder source picks up (case-insensitive)
@@ -52,14 +53,11 @@ def read_image(path: str | Path) -> np.ndarray:
     """Read one image as stored: ``uint8`` gray ``(H, W)`` or BGR ``(H, W, 3)``.
 
     An alpha channel is dropped (BGRA -> BGR) and 16-bit images are scaled to 8 bits.
-    A missing or undecodable file raises :class:`FrameError` naming the file.
+    A missing, empty, truncated (:func:`caftrack.io.images.check_image_bytes`) or undecodable
+    file raises :class:`FrameError` naming the file.
     """
     p = Path(path)
-    if not p.is_file():
-        raise FrameError(f"image {p} does not exist or is not a file")
-    img = cv2.imread(str(p), cv2.IMREAD_UNCHANGED)
-    if img is None or img.size == 0:
-        raise FrameError(f"image {p} cannot be decoded (corrupt or not an image)")
+    img = read_image_file(p, cv2.IMREAD_UNCHANGED)
     if img.dtype == np.uint16:
         img = (img // 257).astype(np.uint8)
     elif img.dtype != np.uint8:

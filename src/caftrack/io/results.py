@@ -86,10 +86,15 @@ def write_boxes(path: str | os.PathLike, boxes) -> None:
     (``os.replace``), so a reader never sees a half-written file. NaN is written ``NaN``.
     """
     path = Path(path)
+    atomic_write_text(path, format_boxes(boxes, path), mkdir=True)
+
+
+def format_boxes(boxes, name: str | os.PathLike = "boxes") -> str:
+    """The text of an OTB results file for ``(n, 4)`` 0-based boxes: one
+    :func:`format_box_line` per box, each ending in ``\\n`` (what :func:`write_boxes` writes)."""
     arr = np.asarray(boxes, dtype=float)
     if arr.size == 0:
         arr = arr.reshape(0, 4)
     if arr.ndim != 2 or arr.shape[1] != 4:
-        raise AnnotationError(f"{path}: boxes must be an (n, 4) array, got shape {arr.shape}")
-    text = "".join(format_box_line(row) + "\n" for row in arr)
-    atomic_write_text(path, text, mkdir=True)
+        raise AnnotationError(f"{name}: boxes must be an (n, 4) array, got shape {arr.shape}")
+    return "".join(format_box_line(row) + "\n" for row in arr)

@@ -2,14 +2,18 @@
 
 :func:`run_tracker` drives any :class:`caftrack.interface.Tracker` over a
 :class:`~caftrack.io.frames.FrameSource` and writes, as asked: the OTB results file (1-based,
-via :func:`caftrack.io.results.write_boxes`), the per-frame CSV log (0-based,
+as :mod:`caftrack.io.results` formats it), the per-frame CSV log (0-based,
 :mod:`caftrack.io.track_log`) and an annotated video (:mod:`caftrack.io.video`). Frames are
 ``uint8`` gray or **BGR**; boxes are 0-based ``(x, y, w, h)``.
 
+Every output path is checked (opened) before the first frame: an unwritable one fails at once.
+Boxes and log rows are written frame by frame (:class:`~caftrack.io.atomic.PartialFile`:
+``.<name>.partial`` beside the target, flushed) and moved onto the targets when the run ends.
 Errors before the first frame is tracked (empty source, bad box, wrong weights) are raised at
 once and nothing is written. A :class:`~caftrack.errors.CaftrackError` in the middle (a corrupt
-image, a frame of another size) stops the run cleanly: everything tracked so far is written and
-the video closed, and the error is returned in :attr:`RunResult.error` for the caller to report.
+or truncated image, a frame of another size) stops the run cleanly: everything tracked so far is
+written and the video closed, and the error is returned in :attr:`RunResult.error` for the
+caller to report.
 """
 
 from __future__ import annotations
@@ -24,11 +28,12 @@ from typing import Sequence
 import numpy as np
 
 from ..boxes import Box, iou_many, valid_ground_truth, validate_box
-from ..errors import BoxError, CaftrackError, FrameError
+from ..errors import BoxError, CaftrackError, FrameError, OutputError
 from ..interface import Tracker
+from .atomic import PartialFile
 from .frames import FrameSource
-from .results import write_boxes
-from .track_log import LogRow, row_from_result, write_track_log
+from .results import format_box_line
+from .track_log import HEADER_LINE, LogRow, format_log_line, row_from_result
 from .video import AnnotatedVideoWriter
 
 
@@ -98,6 +103,21 @@ def _finite_or_none(v: float) -> float | None:
     return v if math.isfinite(v) else None
 
 
+def _open_outputs(results_path, log_path) -> dict[str, PartialFile]:
+    """The streaming outputs, opened now: an unwritable path raises :class:`OutputError` here."""
+    outputs: dict[str, PartialFile] = {}
+    try:
+        if results_path is not None:
+            outputs["results"] = PartialFile(results_path, "results file")
+        if log_path is not None:
+            outputs["log"] = PartialFile(log_path, "log", header=HEADER_LINE)
+    except BaseException:
+        for f in outputs.values():
+            f.abort()
+        raise
+    return outputs
+
+
 def run_tracker(
     tracker: Tracker,
     source: FrameSource,
@@ -111,10 +131,16 @@ def run_tracker(
 ) -> RunResult:
     """Track ``source`` from ``box`` (0-based; ``None`` = the source's first ground-truth box).
 
-    Writes the results file / log / video that are given a path, whenever at least one frame
-    was tracked (also after a mid-run error, or an unexpected exception, which is re-raised).
-    ``progress`` shows a tqdm bar with frames/s on a terminal (it stays silent when stderr is
-    not a TTY). Returns a :class:`RunResult`; a mid-run :class:`CaftrackError` is in ``.error``.
+    Every output given a path is opened before the first frame is read (the results file and
+    the log) or tracked (the video), so an unwritable path fails at once with an
+    :class:`~caftrack.errors.OutputError` and nothing is tracked. Boxes and log rows are written
+    as the run goes into ``.<name>.partial`` beside each target (flushed every frame: a killed
+    run leaves them there) and moved onto the target when the run ends, also after a mid-run
+    error or an unexpected exception (which is re-raised); if nothing was tracked they are
+    removed and existing targets are left alone. ``progress`` shows a tqdm bar with frames/s on
+    a terminal (it stays silent when stderr is not a TTY). Returns a :class:`RunResult`; a
+    mid-run :class:`CaftrackError` (or a failure to move an output onto its target, whose lines
+    then stay in the partial file) is in ``.error``.
     """
     from tqdm import tqdm
 
@@ -123,66 +149,79 @@ def run_tracker(
             raise BoxError(f"no initial box: give --box x,y,w,h (source {source.name} has no ground truth)")
         box = source.init_box
     result = RunResult(name=source.name, ground_truth=source.ground_truth)
-    frames = iter(source)
-    if max_frames is not None:
-        frames = itertools.islice(frames, int(max_frames))
+    outputs = _open_outputs(results_path, log_path)
+    video = None
     try:
-        first = next(frames)
-    except StopIteration:
-        raise FrameError(f"source {source.name} yielded no frames") from None
-    init_box: Box = validate_box(box, first.shape)
+        frames = iter(source)
+        if max_frames is not None:
+            frames = itertools.islice(frames, int(max_frames))
+        try:
+            first = next(frames)
+        except StopIteration:
+            raise FrameError(f"source {source.name} yielded no frames") from None
+        init_box: Box = validate_box(box, first.shape)
 
-    try:
-        total = len(source)  # type: ignore[arg-type]
-    except TypeError:
-        total = None
-    if total is not None and max_frames is not None:
-        total = min(total, int(max_frames))
+        try:
+            total = len(source)  # type: ignore[arg-type]
+        except TypeError:
+            total = None
+        if total is not None and max_frames is not None:
+            total = min(total, int(max_frames))
 
-    gt = source.ground_truth
-    # open the video before the (slow) init so that a bad --video path fails at once
-    video = None if video_path is None else AnnotatedVideoWriter(video_path, source.fps, (first.shape[1], first.shape[0]))
-    bar = tqdm(total=total, unit="frame", desc=source.name, disable=None if progress else True, leave=True)
-    # Tracker.track yields results only; the frame each result belongs to is the one it pulled
-    # last (it pulls the next frame only after we resume it), which `current` remembers.
-    current: list[np.ndarray] = [first]
+        gt = source.ground_truth
+        # open the video before the (slow) init so that a bad --video path fails at once
+        if video_path is not None:
+            video = AnnotatedVideoWriter(video_path, source.fps, (first.shape[1], first.shape[0]))
+        bar = tqdm(total=total, unit="frame", desc=source.name, disable=None if progress else True, leave=True)
+        # Tracker.track yields results only; the frame each result belongs to is the one it pulled
+        # last (it pulls the next frame only after we resume it), which `current` remembers.
+        current: list[np.ndarray] = [first]
 
-    def remember(it):
-        for f in it:
-            current[0] = f
-            yield f
+        def remember(it):
+            for f in it:
+                current[0] = f
+                yield f
 
-    t_start = time.perf_counter()
-    try:
-        for i, (res, secs) in enumerate(tracker.track(remember(itertools.chain([first], frames)), init_box)):
-            row = row_from_result(i + 1, res, secs)
-            result.rows.append(row)
-            if video is not None:
-                gt_box = tuple(gt[i]) if gt is not None and i < len(gt) else None
-                video.write(
-                    current[0], row.box, gt_box=gt_box, frame_number=i + 1,
-                    weight_gray=_finite_or_none(row.weight_gray), weight_gradient=_finite_or_none(row.weight_gradient),
-                )
-            bar.update(1)
-    except CaftrackError as exc:
-        if not result.rows:  # nothing tracked: the init itself failed (e.g. weights, box)
-            raise
-        result.error = exc
+        t_start = time.perf_counter()
+        try:
+            for i, (res, secs) in enumerate(tracker.track(remember(itertools.chain([first], frames)), init_box)):
+                row = row_from_result(i + 1, res, secs)
+                result.rows.append(row)
+                if "results" in outputs:
+                    outputs["results"].write(format_box_line(row.box) + "\n")
+                if "log" in outputs:
+                    outputs["log"].write(format_log_line(row))
+                if video is not None:
+                    gt_box = tuple(gt[i]) if gt is not None and i < len(gt) else None
+                    video.write(
+                        current[0], row.box, gt_box=gt_box, frame_number=i + 1,
+                        weight_gray=_finite_or_none(row.weight_gray),
+                        weight_gradient=_finite_or_none(row.weight_gradient),
+                    )
+                bar.update(1)
+        except CaftrackError as exc:
+            if not result.rows:  # nothing tracked: the init itself failed (e.g. weights, box)
+                raise
+            result.error = exc
+        finally:
+            bar.close()
+            result.wall_seconds = time.perf_counter() - t_start
     finally:
-        bar.close()
-        result.wall_seconds = time.perf_counter() - t_start
         if video is not None:
             video.close()
             if video.frames_written:
                 result.outputs["video"] = Path(video_path)  # type: ignore[arg-type]
             else:  # the init failed: no empty video left behind
                 Path(video_path).unlink(missing_ok=True)  # type: ignore[arg-type]
-        if result.rows:
-            if results_path is not None:
-                write_boxes(results_path, result.boxes)
-                result.outputs["results"] = Path(results_path)
-            if log_path is not None:
-                write_track_log(log_path, result.rows)
-                result.outputs["log"] = Path(log_path)
+        failures = []
+        for kind, f in outputs.items():
+            if not result.rows:
+                f.abort()
+                continue
+            try:
+                result.outputs[kind] = f.commit()
+            except OutputError as exc:
+                failures.append(exc)
+        if failures and result.error is None:
+            result.error = failures[0]
     return result
-

@@ -107,20 +107,33 @@ def _fmt(v: float) -> str:
     return "nan" if math.isnan(v) else format(v, ".10g")
 
 
+#: the CSV header line (with its line end)
+HEADER_LINE = ",".join(COLUMNS) + "\n"
+
+
+def format_log_line(row: LogRow | Mapping[str, Any]) -> str:
+    """One CSV line (with its line end) for ``row``, as :func:`write_track_log` writes it; for
+    logs written as a run goes (:class:`caftrack.io.atomic.PartialFile`)."""
+    r = _as_row(row)
+    return ",".join([
+        str(r.frame), _fmt(r.x), _fmt(r.y), _fmt(r.w), _fmt(r.h), _fmt(r.confidence),
+        _fmt(r.weight_gray), _fmt(r.weight_gradient), "1" if r.updated else "0", _fmt(r.seconds),
+    ]) + "\n"
+
+
+def format_track_log(rows: Iterable[LogRow | Mapping[str, Any]]) -> str:
+    """The whole CSV text of ``rows``: :data:`HEADER_LINE` and one :func:`format_log_line` each."""
+    return HEADER_LINE + "".join(format_log_line(r) for r in rows)
+
+
 def write_track_log(path: str | Path, rows: Iterable[LogRow | Mapping[str, Any]]) -> Path:
     """Write ``rows`` (:class:`LogRow` or mappings with the same keys; ``x0/y0`` or ``box``
     accepted) as CSV with the columns of the module docstring, atomically. Returns the path."""
     p = Path(path)
     p.parent.mkdir(parents=True, exist_ok=True)
-    rows = [_as_row(r) for r in rows]
+    text = format_track_log(rows)
     with atomic_path(p) as tmp, open(tmp, "w", newline="", encoding="utf-8") as fh:
-        wr = csv.writer(fh, lineterminator="\n")
-        wr.writerow(COLUMNS)
-        for r in rows:
-            wr.writerow([
-                str(r.frame), _fmt(r.x), _fmt(r.y), _fmt(r.w), _fmt(r.h), _fmt(r.confidence),
-                _fmt(r.weight_gray), _fmt(r.weight_gradient), "1" if r.updated else "0", _fmt(r.seconds),
-            ])
+        fh.write(text)
     return p
 
 

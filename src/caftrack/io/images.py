@@ -1,0 +1,84 @@
+"""The one image check and decoder behind every reader: tracked frames, benchmark sequences
+and training images.
+
+OpenCV decodes a truncated JPEG without an error: libjpeg prints "Premature end of JPEG file"
+on stderr and fills the missing rows with gray, and a cut PNG can decode the same way. So
+before decoding, :func:`check_image_bytes` checks the file's structure:
+
+* an empty (0-byte) file is refused;
+* a JPEG (``FF D8`` at the start) must end with its end-of-image marker ``FF D9`` (zero
+  padding after it is allowed);
+* a PNG must hold its closing ``IEND`` chunk (with the chunk's CRC after it);
+* a BMP must be as long as its header's file size (and hold the pixel offset it names).
+
+Then ``cv2.imdecode`` decodes the bytes; anything it cannot decode is refused too. Every
+refusal is a :class:`~caftrack.errors.FrameError` whose message names the file and the
+problem.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from ..errors import FrameError
+
+_JPEG = b"\xff\xd8"
+_JPEG_EOI = b"\xff\xd9"
+_PNG = b"\x89PNG\r\n\x1a\n"
+_BMP = b"BM"
+
+
+def check_image_bytes(data: bytes, name: str) -> None:
+    """Raise :class:`FrameError` if ``data`` is empty or a truncated JPEG / PNG / BMP.
+
+    ``name`` (a path, or ``archive.zip:member``) goes into the message. Formats other than these
+    three are left to the decoder.
+    """
+    if len(data) == 0:
+        raise FrameError(f"image {name} is empty (0 bytes)")
+    if data[:2] == _JPEG:
+        if not data.rstrip(b"\x00").endswith(_JPEG_EOI):
+            raise FrameError(f"image {name} is a truncated JPEG (no end-of-image marker at its end; "
+                             f"{len(data)} bytes)")
+    elif data[:8] == _PNG:
+        at = data.rfind(b"IEND")
+        if at < 12 or at + 8 > len(data):
+            raise FrameError(f"image {name} is a truncated PNG (no IEND chunk at its end; {len(data)} bytes)")
+    elif data[:2] == _BMP and len(data) >= 14:
+        size = int.from_bytes(data[2:6], "little")
+        offset = int.from_bytes(data[10:14], "little")
+        if (size and len(data) < size) or len(data) < offset:
+            raise FrameError(f"image {name} is a truncated BMP ({len(data)} of {max(size, offset)} bytes)")
+
+
+def decode_image(data: bytes, name: str, flags: int = cv2.IMREAD_UNCHANGED) -> np.ndarray:
+    """Check (:func:`check_image_bytes`) and decode ``data`` with ``cv2.imdecode(data, flags)``.
+
+    Returns the array OpenCV returns (``cv2.imread`` of the same file with the same flags gives
+    the same pixels). Raises :class:`FrameError` naming ``name`` when the bytes are empty,
+    truncated or not an image.
+    """
+    check_image_bytes(data, name)
+    try:
+        img = cv2.imdecode(np.frombuffer(data, np.uint8), flags)
+    except cv2.error:
+        img = None
+    if img is None or img.size == 0:
+        raise FrameError(f"image {name} cannot be decoded (corrupt or not an image)")
+    return img
+
+
+def read_image_file(path: str | Path, flags: int = cv2.IMREAD_UNCHANGED) -> np.ndarray:
+    """Read and :func:`decode_image` the file ``path``; a missing or unreadable file is a
+    :class:`FrameError` too."""
+    p = Path(path)
+    if not p.is_file():
+        raise FrameError(f"image {p} does not exist or is not a file")
+    try:
+        data = p.read_bytes()
+    except OSError as exc:
+        raise FrameError(f"image {p} cannot be read ({exc.strerror or exc})") from None
+    return decode_image(data, str(p), flags)
