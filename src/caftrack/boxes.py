@@ -20,8 +20,17 @@ Box = tuple[float, float, float, float]
 
 
 def as_box(values: Iterable[float]) -> Box:
-    """Return ``values`` as a 4-tuple of floats, or raise :class:`BoxError`."""
-    vals = [float(v) for v in values]
+    """Return ``values`` as a 4-tuple of floats, or raise :class:`BoxError`.
+
+    A string is refused (``"1,2,3,4"`` is text, not a box: :func:`parse_box` parses it), and so
+    is anything whose items are not numbers.
+    """
+    if isinstance(values, (str, bytes)):
+        raise BoxError(f"a box is 4 numbers x,y,w,h, got the string {values!r} (parse text with caftrack.boxes.parse_box)")
+    try:
+        vals = [float(v) for v in values]
+    except (TypeError, ValueError):
+        raise BoxError(f"a box is 4 numbers x,y,w,h, got {values!r}") from None
     if len(vals) != 4:
         raise BoxError(f"a box needs 4 values x,y,w,h, got {len(vals)}")
     return (vals[0], vals[1], vals[2], vals[3])

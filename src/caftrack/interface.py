@@ -17,7 +17,8 @@ from typing import Any, Iterable, Iterator
 
 import numpy as np
 
-from .boxes import Box
+from .boxes import Box, validate_box
+from .errors import FrameError
 
 
 @dataclass(frozen=True)
@@ -53,11 +54,34 @@ class Tracker:
         Yields ``(result, seconds)`` per frame; the first frame's result is the given box.
         """
         it = iter(frames)
-        first = next(it)
+        try:
+            first = next(it)
+        except StopIteration:
+            raise FrameError("track() got no frames: give at least the first frame") from None
+        check_frame(first, 1)
         t0 = time.perf_counter()
         self.init(first, box)
-        yield TrackResult(box=tuple(float(v) for v in box)), time.perf_counter() - t0
-        for frame in it:
+        yield TrackResult(box=validate_box(box, first.shape)), time.perf_counter() - t0
+        for i, frame in enumerate(it, start=2):
+            check_frame(frame, i)
             t0 = time.perf_counter()
             res = self.update(frame)
             yield res, time.perf_counter() - t0
+
+
+def check_frame(frame, number: int | None = None) -> np.ndarray:
+    """``frame`` if it is a frame every tracker takes (module docstring), else :class:`FrameError`.
+
+    A ``uint8`` numpy array, gray ``(H, W)`` or ``(H, W, 1)`` or BGR ``(H, W, 3)``, with
+    ``H, W >= 1``. ``number`` (1-based) goes into the message.
+    """
+    where = f"frame {number}" if number is not None else "a frame"
+    if not isinstance(frame, np.ndarray):
+        raise FrameError(f"{where} is a {type(frame).__name__}, not a numpy array")
+    if frame.dtype != np.uint8:
+        raise FrameError(f"{where} has dtype {frame.dtype}; frames are uint8")
+    if frame.ndim not in (2, 3) or (frame.ndim == 3 and frame.shape[2] not in (1, 3)):
+        raise FrameError(f"{where} has shape {frame.shape}; frames are gray (H, W) or BGR (H, W, 3)")
+    if frame.shape[0] < 1 or frame.shape[1] < 1:
+        raise FrameError(f"{where} is empty ({frame.shape[1]}x{frame.shape[0]} pixels)")
+    return frame

@@ -12,30 +12,42 @@ once instead.
 
 Reproducibility: every random choice (hold-out split, views, initial weights, batch order)
 derives from ``seed``; each epoch's batch order is drawn from ``seed`` and the epoch number, so
-resuming from a checkpoint gives the same weights as an uninterrupted run (on the same
-thread count, since float sums depend on it).
+resuming from a checkpoint gives the same weights as an uninterrupted run. Float sums depend on
+the number of threads, so each channel trains with ``TrainConfig.threads`` (default 1) whatever
+the process was set to; sequential and ``--parallel`` runs, and interrupted and uninterrupted
+ones, give the same weights file byte for byte (:func:`caftrack.weights.save_tensors`).
 """
 
 from __future__ import annotations
 
 import json
+import math
 import platform
+import tempfile
 import time
-from dataclasses import asdict, dataclass, field
+from contextlib import contextmanager
+from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Callable
 
 import numpy as np
 import torch
-from safetensors.torch import load_file, save_file
+from safetensors.torch import load_file
 
-from . import training_data
+from . import features, training_data
 from .autoencoder import CHANNELS, LAYERS, DeepAutoEncoder
-from .errors import CaftrackError
+from .errors import CaftrackError, OutputError, TrainingError
+from .io.atomic import atomic_write_text
+from .seeds import check_seed
 from .sgd import weight_decay_sgd
-from . import features
-from .io.atomic import atomic_path, atomic_write_text
-from .weights import save_autoencoders
+from .weights import save_autoencoders, save_tensors
+
+
+#: TrainConfig field -> the ``caftrack train`` option that sets it (for messages)
+OPTIONS = {"epochs": "--epochs", "batch_size": "--batch-size", "learning_rate": "--lr",
+           "weight_penalty": "--weight-penalty", "momentum": "--momentum", "num_views": "--views",
+           "crop_min": "crop_min", "holdout": "--holdout", "seed": "--seed", "channels": "--channels",
+           "schedule": "--schedule", "threads": "--threads"}
 
 
 @dataclass(frozen=True)
@@ -51,13 +63,58 @@ class TrainConfig:
     seed: int = 0
     channels: tuple[str, ...] = CHANNELS
     schedule: str = "layerwise"  # gap: greedy layer-wise (DLT/DeepLearnToolbox SAE) or end-to-end
+    #: torch threads per channel. Float sums depend on the thread count, and sigmoid training
+    #: at learning rate 1 amplifies a last-bit difference into different weights, so the count
+    #: is part of the result: training sets it (and restores the caller's afterwards) rather
+    #: than inheriting whatever the process has (OMP_NUM_THREADS, the CPU affinity, another
+    #: library's torch.set_num_threads).
+    threads: int = 1
 
     def __post_init__(self):
+        object.__setattr__(self, "channels", tuple(self.channels))
+        for name in ("epochs", "batch_size", "num_views", "threads"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+                raise TrainingError(f"{OPTIONS[name]} must be a whole number >= 1, got {v!r}")
+        if isinstance(self.holdout, bool) or not isinstance(self.holdout, int) or self.holdout < 0:
+            raise TrainingError(f"--holdout must be a whole number >= 0, got {self.holdout!r}")
+        for name, lo, hi, lo_open, hi_open in (("learning_rate", 0.0, math.inf, True, True),
+                                               ("weight_penalty", 0.0, math.inf, False, True),
+                                               ("momentum", 0.0, 1.0, False, True),
+                                               ("crop_min", 0.0, 1.0, True, False)):
+            v = getattr(self, name)
+            ok = isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+            ok = ok and (v > lo if lo_open else v >= lo) and (v < hi if hi_open else v <= hi)
+            if not ok:
+                span = f"{'(' if lo_open else '['}{lo:g}, {hi:g}{')' if hi_open else ']'}"
+                raise TrainingError(f"{OPTIONS[name]} must be a finite number in {span}, got {v!r}")
+        try:
+            check_seed(self.seed, "--seed")
+        except CaftrackError as exc:
+            raise TrainingError(str(exc)) from None
+        if not self.channels or len(set(self.channels)) != len(self.channels):
+            raise TrainingError(f"--channels must name distinct channels from {', '.join(CHANNELS)}, "
+                                f"got {','.join(self.channels) or '(none)'}")
         for c in self.channels:
             if c not in CHANNELS:
-                raise CaftrackError(f"unknown channel {c!r}; choose from {', '.join(CHANNELS)}")
-        if self.epochs < 1 or self.batch_size < 1 or self.num_views < 1:
-            raise CaftrackError("epochs, batch size and views must be positive")
+                raise TrainingError(f"unknown channel {c!r}; choose from {', '.join(CHANNELS)}")
+        if self.schedule not in SCHEDULES:
+            raise TrainingError(f"unknown training schedule {self.schedule!r}; choose {' or '.join(SCHEDULES)}")
+
+
+#: the training schedules :func:`stage_modules` knows
+SCHEDULES = ("layerwise", "end-to-end")
+
+
+@contextmanager
+def torch_threads(n: int):
+    """Run the block with ``n`` torch threads, then restore the caller's count."""
+    saved = torch.get_num_threads()
+    torch.set_num_threads(int(n))
+    try:
+        yield
+    finally:
+        torch.set_num_threads(saved)
 
 
 def dlt_loss(recon: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
@@ -84,7 +141,7 @@ def stage_modules(model: DeepAutoEncoder, schedule: str) -> list[tuple[list[torc
         return [([], [model])]
     if schedule == "layerwise":
         return [([], [e[0], e[1], d[2], d[3]]), ([e[0], e[1]], [e[2], e[3], d[0], d[1]])]
-    raise CaftrackError(f"unknown training schedule {schedule!r}; choose layerwise or end-to-end")
+    raise TrainingError(f"unknown training schedule {schedule!r}; choose layerwise or end-to-end")
 
 
 def make_optimizer(layers: list[torch.nn.Module], cfg: TrainConfig) -> torch.optim.SGD:
@@ -104,22 +161,32 @@ def save_checkpoint(path: Path, model: DeepAutoEncoder, opt: torch.optim.SGD, st
         if buf is not None:
             tensors[f"momentum.{i}"] = buf.contiguous()
     meta = {"stage": str(stage), "epoch": str(epoch), "losses": json.dumps(losses), "data_digest": data_digest}
-    with atomic_path(path) as tmp:
-        save_file(tensors, str(tmp), metadata=meta)
+    save_tensors(path, tensors, meta)
 
 
 def load_checkpoint(path: Path, model: DeepAutoEncoder, data_digest: str) -> tuple[int, int, list[list[float]], dict]:
-    """Restore ``model`` from ``path``; returns (stage, next epoch, loss curves, momentum buffers by index)."""
-    from safetensors import safe_open
+    """Restore ``model`` from ``path``; returns (stage, next epoch, loss curves, momentum buffers by index).
 
-    with safe_open(str(path), "pt") as f:
-        meta = f.metadata() or {}
-    if meta.get("data_digest") != data_digest:
-        raise CaftrackError(f"checkpoint {path} was made from other training data or settings; remove it or change --out")
-    tensors = load_file(str(path))
-    model.load_state_dict({k[len("model."):]: v for k, v in tensors.items() if k.startswith("model.")})
-    momentum = {int(k.split(".")[1]): v for k, v in tensors.items() if k.startswith("momentum.")}
-    return int(meta["stage"]), int(meta["epoch"]), json.loads(meta["losses"]), momentum
+    A checkpoint of other data or settings, or one that cannot be read, raises
+    :class:`TrainingError` naming it.
+    """
+    from safetensors import SafetensorError, safe_open
+
+    try:
+        with safe_open(str(path), "pt") as f:
+            meta = f.metadata() or {}
+        if meta.get("data_digest") != data_digest:
+            raise CaftrackError(f"checkpoint {path} was made from other training data or settings; "
+                                f"remove it or change --out")
+        tensors = load_file(str(path))
+        model.load_state_dict({k[len("model."):]: v for k, v in tensors.items() if k.startswith("model.")})
+        momentum = {int(k.split(".")[1]): v for k, v in tensors.items() if k.startswith("momentum.")}
+        return int(meta["stage"]), int(meta["epoch"]), json.loads(meta["losses"]), momentum
+    except CaftrackError:
+        raise
+    except (SafetensorError, OSError, ValueError, KeyError, RuntimeError) as exc:
+        first = (str(exc).splitlines() or [type(exc).__name__])[0]
+        raise TrainingError(f"checkpoint {path} cannot be read ({first}); remove it to start over") from None
 
 
 def reconstruction_error(model: DeepAutoEncoder, x: torch.Tensor) -> float:
@@ -167,9 +234,13 @@ def train_channel(x: torch.Tensor, cfg: TrainConfig, channel: str, out_dir: Path
                 xb = inp[order[b:b + cfg.batch_size]]
                 opt.zero_grad(set_to_none=True)
                 loss = dlt_loss(net(xb), xb)
+                value = loss.detach().item()
+                if not math.isfinite(value):  # stop now: the weights are lost from here on
+                    raise TrainingError(
+                        f"{channel} network, stage {si + 1}, epoch {epoch + 1}, batch {b // cfg.batch_size + 1}: "
+                        f"the loss is {value}; lower the learning rate (--lr {cfg.learning_rate:g})")
                 loss.backward()
                 opt.step()
-                value = loss.detach().item()
                 total += value
                 batches += 1
                 if progress is not None:
@@ -180,6 +251,10 @@ def train_channel(x: torch.Tensor, cfg: TrainConfig, channel: str, out_dir: Path
         if ckpt is not None and si + 1 < len(stages):
             save_checkpoint(ckpt, model, make_optimizer(stages[si + 1][1], cfg), si + 1, 0, losses, digest)
         del inp
+    for name, p in model.named_parameters():
+        if not torch.isfinite(p).all():
+            raise TrainingError(f"{channel} network: parameter {name} is not finite after training; "
+                                f"lower the learning rate (--lr {cfg.learning_rate:g})")
     model.eval()
     return model, losses
 
@@ -198,23 +273,25 @@ def _views_digest(views: np.ndarray, cfg: TrainConfig) -> str:
     return training_data.array_digest(views) + json.dumps(settings, sort_keys=True)
 
 
-def _channel_job(images, prefix, cfg: TrainConfig, channel: str, out: Path, resume: bool, threads: int | None,
+def _channel_job(images, prefix, cfg: TrainConfig, channel: str, out: Path, resume: bool,
                  position: int, progress_factory: Callable | None, views: np.ndarray | None = None,
                  held: np.ndarray | None = None) -> tuple[dict[str, torch.Tensor], list[list[float]], dict]:
-    """Train one channel; runs in-process or in a worker process (then it rebuilds the views from the seed)."""
-    if threads:
-        torch.set_num_threads(threads)
-    if views is None:
-        _, held, views = prepare_views(images, cfg, prefix)
-    x = channel_features(views, channel)
-    progress = progress_factory(channel, cfg, x.shape[0], position) if progress_factory else None
-    model, losses = train_channel(x, cfg, channel, out, _views_digest(views, cfg), progress, resume)
-    if progress is not None and hasattr(progress, "close"):
-        progress.close()
-    errors = {}
-    if held is not None and len(held):
-        hx = channel_features(held, channel)
-        errors = {"holdout_mse": reconstruction_error(model, hx), "mean_image_mse": mean_image_error(x, hx)}
+    """Train one channel with ``cfg.threads`` torch threads; runs in-process or in a worker process
+    (then it rebuilds the views from the seed)."""
+    with torch_threads(cfg.threads):
+        if views is None:
+            _, held, views = prepare_views(images, cfg, prefix)
+        x = channel_features(views, channel)
+        progress = progress_factory(channel, cfg, x.shape[0], position) if progress_factory else None
+        try:
+            model, losses = train_channel(x, cfg, channel, out, _views_digest(views, cfg), progress, resume)
+        finally:
+            if progress is not None and hasattr(progress, "close"):
+                progress.close()
+        errors = {}
+        if held is not None and len(held):
+            hx = channel_features(held, channel)
+            errors = {"holdout_mse": reconstruction_error(model, hx), "mean_image_mse": mean_image_error(x, hx)}
     return {k: v.detach().clone() for k, v in model.state_dict().items()}, losses, errors
 
 
@@ -224,29 +301,48 @@ def train_autoencoders(images: str | Path, out_dir: str | Path, cfg: TrainConfig
                        parallel: bool = False) -> Path:
     """Train both networks on ``images`` and write ``out_dir/caf-dae.safetensors`` + ``caf-dae.json``.
 
-    ``parallel=True`` trains each channel in its own process with one thread (the result is
-    the same as a sequential run with one thread). The JSON model card records the data source
-    and its SHA-256, the hyper-parameters, the per-epoch loss curves and the final
-    reconstruction error on held-out images.
+    ``parallel=True`` trains each channel in its own process; each channel uses
+    ``cfg.threads`` torch threads either way, so the weights are the same, byte for byte. The
+    JSON model card records the data source and its SHA-256, the hyper-parameters, the
+    per-epoch loss curves and the final reconstruction error on held-out images. Bad input or
+    hyper-parameters, and a loss that stops being finite, raise :class:`TrainingError` (the
+    checkpoints of the epochs before stay in ``out_dir``).
     """
     t0 = time.time()
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    gray_all, held, views = prepare_views(images, cfg, prefix)
+    if out.exists() and not out.is_dir():
+        raise OutputError(f"--out {out} is a file, not a folder")
+    created = not out.exists()
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=out):  # the folder takes files: fail now, not after training
+            pass
+    except OSError as exc:
+        raise OutputError(f"--out {out} cannot be written: {exc.strerror or exc}") from None
+    try:
+        gray_all, held, views = prepare_views(images, cfg, prefix)
+    except BaseException:
+        if created:  # bad input: leave no empty folder behind
+            try:
+                out.rmdir()
+            except OSError:
+                pass
+        raise
+    for leftover in list(out.glob(".checkpoint-*.tmp")) + list(out.glob(".caf-dae.*.tmp")):
+        leftover.unlink(missing_ok=True)  # a killed run's half-written files
     results = {}
     if parallel and len(cfg.channels) > 1:
         import multiprocessing as mp
         from concurrent.futures import ProcessPoolExecutor
 
         with ProcessPoolExecutor(len(cfg.channels), mp_context=mp.get_context("spawn")) as pool:
-            futs = {ch: pool.submit(_channel_job, images, prefix, cfg, ch, out, resume, 1, i, progress_factory)
+            futs = {ch: pool.submit(_channel_job, images, prefix, cfg, ch, out, resume, i, progress_factory)
                     for i, ch in enumerate(cfg.channels)}
             results = {ch: f.result() for ch, f in futs.items()}
-        threads = 1
     else:
         for i, ch in enumerate(cfg.channels):
-            results[ch] = _channel_job(images, prefix, cfg, ch, out, resume, None, i, progress_factory, views, held)
-        threads = torch.get_num_threads()
+            results[ch] = _channel_job(images, prefix, cfg, ch, out, resume, i, progress_factory, views, held)
+    threads = cfg.threads
     models, curves, errors = {}, {}, {}
     for ch, (state, losses, err) in results.items():
         model = DeepAutoEncoder(LAYERS)

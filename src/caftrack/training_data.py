@@ -15,21 +15,23 @@ All randomness comes from one seeded ``numpy.random.Generator``.
 from __future__ import annotations
 
 import hashlib
-import io
 import zipfile
+import zlib
 from pathlib import Path
 
 import cv2
 import numpy as np
 
-from .errors import CaftrackError
+from .errors import FrameError, TrainingError
 from .io.frames import IMAGE_SUFFIXES
+from .io.images import decode_image
 
 
 def _decode(data: bytes, name: str) -> np.ndarray:
-    img = cv2.imdecode(np.frombuffer(data, np.uint8), cv2.IMREAD_COLOR)
-    if img is None:
-        raise CaftrackError(f"training image {name} cannot be decoded")
+    try:
+        img = decode_image(data, name, cv2.IMREAD_COLOR)  # the readers' one check + decoder
+    except FrameError as exc:
+        raise TrainingError(f"training {exc}") from None
     gray = cv2.cvtColor(img, cv2.COLOR_BGR2GRAY)
     if gray.shape != (32, 32):
         gray = cv2.resize(gray, (32, 32), interpolation=cv2.INTER_AREA)
@@ -39,50 +41,97 @@ def _decode(data: bytes, name: str) -> np.ndarray:
 def _from_zip(path: Path, prefix: str | None) -> list[tuple[str, np.ndarray]]:
     try:
         zf = zipfile.ZipFile(path)
-    except zipfile.BadZipFile:
-        raise CaftrackError(f"{path} is not a readable zip file") from None
+    except (zipfile.BadZipFile, OSError):
+        raise TrainingError(f"{path} is not a readable zip file") from None
     with zf:
         names = sorted(n for n in zf.namelist()
                        if n.lower().endswith(IMAGE_SUFFIXES) and (prefix is None or n.startswith(prefix)))
-        return [(n, _decode(zf.read(n), f"{path}:{n}")) for n in names]
+        out = []
+        for n in names:
+            try:
+                data = zf.read(n)
+            except (zipfile.BadZipFile, zlib.error, EOFError, OSError, NotImplementedError, RuntimeError) as exc:
+                first = (str(exc).splitlines() or [type(exc).__name__])[0]
+                raise TrainingError(f"{path}: member {n} is damaged ({first})") from None
+            out.append((n, _decode(data, f"{path}:{n}")))
+        return out
 
 
 def _from_folder(path: Path, prefix: str | None) -> list[tuple[str, np.ndarray]]:
-    files = sorted(p for p in path.rglob("*") if p.suffix.lower() in IMAGE_SUFFIXES)
+    files = sorted(p for p in path.rglob("*") if p.suffix.lower() in IMAGE_SUFFIXES and p.is_file())
     out = []
     for p in files:
         rel = p.relative_to(path).as_posix()
         if prefix is None or rel.startswith(prefix):
-            out.append((rel, _decode(p.read_bytes(), str(p))))
+            try:
+                data = p.read_bytes()
+            except OSError as exc:
+                raise TrainingError(f"training image {p} cannot be read ({exc.strerror or exc})") from None
+            out.append((rel, _decode(data, str(p))))
     return out
 
 
+def _first_index(mask: np.ndarray) -> int:
+    return int(np.argwhere(mask.reshape(len(mask), -1).any(axis=1))[0, 0])
+
+
 def _from_npy(path: Path) -> np.ndarray:
+    """An ``(N, 32, 32)``, ``(N, 32, 32, 1)`` or ``(N, 32, 32, 3)`` (RGB) array as uint8 gray.
+
+    ``uint8`` is taken as is; other integer types must lie in 0..255; floats must be finite and
+    lie in [0, 1] (scaled by 255: what image libraries produce) or, when some value exceeds 1,
+    in [0, 255]. Values are scaled and rounded *before* the colour conversion.
+    """
     try:
         arr = np.load(path, allow_pickle=False)
-    except (ValueError, OSError) as exc:
-        raise CaftrackError(f"{path} is not a readable .npy array ({exc})") from None
-    if arr.ndim == 4 and arr.shape[-1] == 3:  # (N, 32, 32, 3), taken as RGB (numpy/CIFAR convention)
-        arr = np.stack([cv2.cvtColor(np.ascontiguousarray(a, np.uint8), cv2.COLOR_RGB2GRAY) for a in arr])
-    if arr.ndim != 3 or arr.shape[1:] != (32, 32):
-        raise CaftrackError(f"{path} holds an array of shape {arr.shape}; expected (N, 32, 32) gray or (N, 32, 32, 3)")
-    if arr.dtype != np.uint8:
-        a = arr.astype(np.float64)
-        if a.max() <= 1.0:
-            a = a * 255.0
+    except (ValueError, OSError, EOFError) as exc:
+        first = (str(exc).splitlines() or [type(exc).__name__])[0]
+        raise TrainingError(f"{path} is not a readable .npy array ({first})") from None
+    shape_ok = arr.ndim == 3 and arr.shape[1:] == (32, 32) or arr.ndim == 4 and arr.shape[1:3] == (32, 32) \
+        and arr.shape[3] in (1, 3)
+    if not shape_ok:
+        raise TrainingError(f"{path} holds an array of shape {arr.shape}; expected (N, 32, 32) gray or "
+                            f"(N, 32, 32, 3) RGB")
+    kind = arr.dtype.kind
+    if kind not in "uif":
+        raise TrainingError(f"{path} holds {arr.dtype} values; expected uint8, integers in 0..255 or floats "
+                            f"in [0, 1] or [0, 255]")
+    if len(arr) and arr.dtype != np.uint8:
+        if kind == "f":
+            bad = ~np.isfinite(arr)
+            if bad.any():
+                raise TrainingError(f"{path} holds {int(bad.sum())} NaN or infinite value(s) (first in image "
+                                    f"{_first_index(bad)})")
+        lo, hi = float(arr.min()), float(arr.max())
+        if kind == "f" and lo >= 0 and hi <= 1:
+            a = arr.astype(np.float64) * 255.0  # floats in [0, 1]: scaled, not cast
+        elif lo >= 0 and hi <= 255:
+            a = arr.astype(np.float64)
+        else:
+            expect = "[0, 1] or [0, 255]" if kind == "f" else "0..255"
+            raise TrainingError(f"{path} holds {arr.dtype} values in [{lo:g}, {hi:g}]; expected {expect}")
         arr = np.clip(np.rint(a), 0, 255).astype(np.uint8)
-    return arr
+    if arr.ndim == 4 and arr.shape[3] == 1:
+        arr = arr[..., 0]
+    elif arr.ndim == 4:  # (N, 32, 32, 3), taken as RGB (numpy/CIFAR convention)
+        arr = np.stack([cv2.cvtColor(np.ascontiguousarray(a), cv2.COLOR_RGB2GRAY) for a in arr]) if len(arr) \
+            else np.zeros((0, 32, 32), np.uint8)
+    return np.ascontiguousarray(arr)
 
 
 def load_gray_images(source: str | Path, prefix: str | None = None) -> np.ndarray:
     """Read a zip, a folder of images, or a ``.npy`` array as ``(N, 32, 32)`` uint8 gray images.
 
     ``prefix`` keeps only zip members / relative paths starting with it (e.g. ``"train/"`` for
-    CIFAR-10's training split). Images are sorted by name, so the order is reproducible.
+    CIFAR-10's training split). Images are sorted by name, so the order is reproducible. Every
+    image goes through the readers' one check (:mod:`caftrack.io.images`: an empty or truncated
+    file is refused); a damaged zip member, a ``.npy`` of the wrong dtype, range or shape or
+    with NaN, and a collection whose images are all one flat gray level raise
+    :class:`~caftrack.errors.TrainingError` naming the problem.
     """
     path = Path(source)
     if not path.exists():
-        raise CaftrackError(f"training images {path} do not exist")
+        raise TrainingError(f"training images {path} do not exist")
     if path.is_dir():
         items = _from_folder(path, prefix)
         arr = np.stack([a for _, a in items]) if items else np.zeros((0, 32, 32), np.uint8)
@@ -92,9 +141,12 @@ def load_gray_images(source: str | Path, prefix: str | None = None) -> np.ndarra
     elif path.suffix.lower() == ".npy":
         arr = _from_npy(path)
     else:
-        raise CaftrackError(f"training images {path}: expected a .zip, a .npy or a folder of images")
+        raise TrainingError(f"training images {path}: expected a .zip, a .npy or a folder of images")
     if len(arr) == 0:
-        raise CaftrackError(f"training images {path} hold no images" + (f" under {prefix!r}" if prefix else ""))
+        raise TrainingError(f"training images {path} hold no images" + (f" under {prefix!r}" if prefix else ""))
+    if arr.min() == arr.max():
+        raise TrainingError(f"training images {path}: all {len(arr)} images are one flat gray level "
+                            f"({int(arr.min())}); nothing to learn")
     return arr
 
 
@@ -140,6 +192,6 @@ def split_holdout(images: np.ndarray, holdout: int, rng: np.random.Generator) ->
     if holdout <= 0:
         return images, images[:0]
     if holdout >= len(images):
-        raise CaftrackError(f"--holdout {holdout} leaves no training images out of {len(images)}")
+        raise TrainingError(f"--holdout {holdout} leaves no training images out of {len(images)}")
     perm = rng.permutation(len(images))
     return images[np.sort(perm[holdout:])], images[np.sort(perm[:holdout])]

@@ -5,6 +5,14 @@ One file holds both networks of III.A under the prefixes ``gray.`` and ``gradien
 shape and raises :class:`~caftrack.errors.WeightsError` with one line naming the problem.
 The default weights ship inside the package (``caftrack/data/weights``) with a JSON model
 card saying exactly how they were made.
+
+Files are written by :func:`save_tensors`, whose bytes depend only on the tensors and the
+metadata: safetensors stores the metadata as a JSON object in the order of a Rust hash map,
+which changes from process to process, so the header is rewritten with the metadata keys
+sorted. The same training run therefore gives the same file, checksum included.
+
+Importing this module does not import torch (the benchmark runner reads
+:func:`shipped_weights_path` to fingerprint CAF jobs).
 """
 
 from __future__ import annotations
@@ -13,15 +21,12 @@ import json
 from importlib import resources
 from pathlib import Path
 
-import torch
-from safetensors import SafetensorError
-from safetensors.torch import load_file, save_file
-
-from .autoencoder import CHANNELS, DeepAutoEncoder
 from .errors import WeightsError
 from .io.atomic import atomic_path
 
 SHIPPED_NAME = "caf-dae.safetensors"
+#: the auto-encoders' channels (= caftrack.autoencoder.CHANNELS)
+CHANNELS = ("gray", "gradient")
 
 
 def shipped_weights_path() -> Path:
@@ -34,7 +39,41 @@ def shipped_model_card() -> dict:
     return json.loads(shipped_weights_path().with_suffix(".json").read_text())
 
 
-def state_tensors(models: dict[str, DeepAutoEncoder], dtype: torch.dtype = torch.float32) -> dict[str, torch.Tensor]:
+def canonical_bytes(data: bytes) -> bytes:
+    """``data`` (a whole safetensors file) with its header's ``__metadata__`` keys sorted.
+
+    The header is re-serialised compactly (as safetensors writes it) and padded with spaces to
+    a multiple of 8 bytes; the tensor bytes after it are unchanged.
+    """
+    n = int.from_bytes(data[:8], "little")
+    header = json.loads(data[8:8 + n])
+    meta = header.pop("__metadata__", None)
+    ordered = ({"__metadata__": dict(sorted(meta.items()))} if meta else {}) | header
+    text = json.dumps(ordered, separators=(",", ":"), ensure_ascii=False).encode("utf-8")
+    text += b" " * (-len(text) % 8)
+    return len(text).to_bytes(8, "little") + text + data[8 + n:]
+
+
+def save_tensors(path: str | Path, tensors: dict, metadata: dict[str, str] | None = None, *,
+                 mkdir: bool = False) -> Path:
+    """Write ``tensors`` (name -> contiguous torch tensor) and ``metadata`` to ``path``
+    atomically, with the same bytes for the same input (:func:`canonical_bytes`)."""
+    from safetensors.torch import save
+
+    path = Path(path)
+    data = canonical_bytes(save(tensors, metadata=metadata))
+    with atomic_path(path, mkdir=mkdir) as tmp:
+        with open(tmp, "wb") as fh:
+            fh.write(data)
+    return path
+
+
+def state_tensors(models: dict, dtype=None) -> dict:
+    """``{"<channel>.<parameter>": tensor}`` of ``{channel: DeepAutoEncoder}`` in ``dtype``
+    (default float32)."""
+    import torch
+
+    dtype = dtype or torch.float32
     out = {}
     for channel, model in models.items():
         for k, v in model.state_dict().items():
@@ -42,17 +81,16 @@ def state_tensors(models: dict[str, DeepAutoEncoder], dtype: torch.dtype = torch
     return out
 
 
-def save_autoencoders(path: str | Path, models: dict[str, DeepAutoEncoder], dtype: torch.dtype = torch.float32,
-                      metadata: dict[str, str] | None = None) -> Path:
-    """Write ``{"gray": dae, "gradient": dae}`` to ``path`` atomically."""
-    path = Path(path)
-    with atomic_path(path, mkdir=True) as tmp:
-        save_file(state_tensors(models, dtype), str(tmp), metadata=metadata)
-    return path
+def save_autoencoders(path: str | Path, models: dict, dtype=None, metadata: dict[str, str] | None = None) -> Path:
+    """Write ``{"gray": dae, "gradient": dae}`` to ``path`` atomically (byte-reproducible)."""
+    return save_tensors(path, state_tensors(models, dtype), metadata, mkdir=True)
 
 
-def read_tensors(path: str | Path) -> dict[str, torch.Tensor]:
+def read_tensors(path: str | Path) -> dict:
     """All tensors of a safetensors file, or WeightsError if it is missing or not safetensors."""
+    from safetensors import SafetensorError
+    from safetensors.torch import load_file
+
     path = Path(path)
     if not path.is_file():
         raise WeightsError(f"weights file {path} does not exist")
@@ -63,8 +101,12 @@ def read_tensors(path: str | Path) -> dict[str, torch.Tensor]:
         raise WeightsError(f"weights file {path} is not a valid safetensors file ({first})") from None
 
 
-def load_autoencoders(path: str | Path | None = None, channels: tuple[str, ...] = CHANNELS) -> dict[str, DeepAutoEncoder]:
+def load_autoencoders(path: str | Path | None = None, channels: tuple[str, ...] = CHANNELS) -> dict:
     """Load the auto-encoders of ``channels`` from ``path`` (default: the shipped weights), as float32."""
+    import torch
+
+    from .autoencoder import DeepAutoEncoder
+
     path = Path(path) if path is not None else shipped_weights_path()
     tensors = read_tensors(path)
     models = {}

@@ -2,7 +2,8 @@
 
 Each sub-command lives in its own module and is imported only when it runs, so that
 ``caftrack --help`` is fast. Errors that come from bad input (:class:`CaftrackError`) are
-printed as one line on stderr with exit status 2; no traceback.
+printed as one line on stderr with exit status 2; no traceback. So are click's usage errors (a
+bad option value, a missing argument).
 """
 
 from __future__ import annotations
@@ -54,6 +55,14 @@ def main(argv: list[str] | None = None) -> int:
     except click.exceptions.Abort:
         click.echo("caftrack: aborted", err=True)
         return 130
+    except click.exceptions.NoArgsIsHelpError as exc:
+        exc.show()
+        return exc.exit_code
+    except click.UsageError as exc:  # a bad option value or a missing argument: one line too
+        where = exc.ctx.command_path if exc.ctx is not None else "caftrack"
+        msg = " ".join(exc.format_message().split())
+        click.echo(f"caftrack: error: {msg} (see '{where} --help')", err=True)
+        return exc.exit_code
     except click.ClickException as exc:
         exc.show()
         return exc.exit_code

@@ -56,7 +56,11 @@ def track(source, box_text, out, video, log, tracker_name, seed, fusion, weights
     from ..io.run_loop import run_tracker
     from ..registry import parse
 
+    from ..seeds import check_seed
+
     spec = parse(tracker_name)
+    if seed is not None:
+        seed = check_seed(seed, "--seed")
     if spec.family != "caf" and (fusion or weights or particles):
         raise ConfigError(f"--fusion, --weights and --particles apply to CAF trackers, not {spec.name}")
     box = None

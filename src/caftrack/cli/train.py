@@ -16,7 +16,7 @@ class TqdmProgress:
 
         stages = 2 if cfg.schedule == "layerwise" else 1
         self.bar = tqdm(total=cfg.epochs * -(-n // cfg.batch_size) * stages, desc=f"train {channel}", unit="batch",
-                        dynamic_ncols=True, position=position, mininterval=2.0)
+                        dynamic_ncols=True, position=position, mininterval=2.0, disable=None)
 
     def __call__(self, channel, stage, epoch, loss):
         self.bar.update(1)
@@ -44,18 +44,21 @@ class TqdmProgress:
               help="Precision of the written weights (the shipped ones are float16).")
 @click.option("--schedule", type=click.Choice(["layerwise", "end-to-end"]), default="layerwise", show_default=True,
               help="Greedy layer-wise (stacked auto-encoders, as DLT) or the whole network at once.")
+@click.option("--threads", default=1, show_default=True,
+              help="Torch threads per channel. Part of the result (float sums depend on it): the same seed, "
+              "input and --threads give the same weights, byte for byte.")
 @click.option("--parallel/--sequential", default=False, show_default=True,
-              help="Train the two channels in two processes, one thread each.")
+              help="Train the two channels in two processes at once (same weights as --sequential).")
 @click.option("--resume/--no-resume", default=True, show_default=True, help="Continue from OUT's checkpoints.")
 def train(images, out_dir, prefix, epochs, batch_size, lr, weight_penalty, momentum, views, holdout, seed, channels,
-          dtype, schedule, parallel, resume):
+          dtype, schedule, threads, parallel, resume):
     """Train the gray and gradient auto-encoders and write .safetensors + a JSON model card."""
     import torch
 
     from ..training import TrainConfig, train_autoencoders
 
     cfg = TrainConfig(epochs=epochs, batch_size=batch_size, learning_rate=lr, weight_penalty=weight_penalty,
-                      momentum=momentum, schedule=schedule, num_views=views, holdout=holdout, seed=seed,
+                      momentum=momentum, schedule=schedule, num_views=views, holdout=holdout, seed=seed, threads=threads,
                       channels=tuple(c.strip() for c in channels.split(",") if c.strip()))
 
     path = train_autoencoders(images, out_dir, cfg, prefix=prefix,
