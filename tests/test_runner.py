@@ -120,7 +120,8 @@ def test_resume_reruns_only_missing_job(data, tmp_path):
     for p, m in before.items():
         if p.name not in ("SynB.txt", "SynB.times.txt") or p.parent.name != "opencv-kcf":
             assert p.stat().st_mtime_ns == m, p  # untouched
-    assert len(list((runs / "opencv-kcf").glob("SynB*"))) == 2  # results + times, no duplicates
+    # results + times + job record, no duplicates
+    assert sorted(p.name for p in (runs / "opencv-kcf").glob("SynB*")) == ["SynB.job.json", "SynB.times.txt", "SynB.txt"]
     assert len(read_boxes(victim)) == 15
     # a third run does nothing
     assert bench(data, runs) == 0

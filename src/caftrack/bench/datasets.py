@@ -154,13 +154,12 @@ def otb_names(subset: str | Iterable[str] = "otb2013", root: str | os.PathLike |
         if key == "otb100":
             return list(attributes_table("otb100"))
         if key == "available":
-            if root is None:
-                raise DatasetError("subset 'available' needs the sequences root folder")
-            root = Path(root)
-            if not root.is_dir():
-                raise DatasetError(f"sequences root {root} is not a folder")
-            names = dict.fromkeys(list(otb2013_frames()) + list(attributes_table("otb100")))
-            return [n for n in names if (root / _folder_and_gt(n, root)[0]).is_dir()]
+            names, skipped = available_targets(root)
+            if not names:
+                why = "; ".join(f"{d}: {r}" for d, r in skipped.items())
+                raise DatasetError(f"no sequences to run: {root} holds no OTB-2013 / OTB-100 sequence folder"
+                                   + (f" (skipped {why})" if why else ""))
+            return names
         items = key.split(",")
     else:
         items = list(subset)
@@ -168,6 +167,40 @@ def otb_names(subset: str | Iterable[str] = "otb2013", root: str | os.PathLike |
     if not names:
         raise DatasetError(f"subset {subset!r} names no sequences")
     return list(dict.fromkeys(names))
+
+
+#: sub-folders of a sequences root that are not sequences (toolkit annotations)
+NOT_SEQUENCES = ("annotations",)
+
+
+def available_targets(root: str | os.PathLike | None) -> tuple[list[str], dict[str, str]]:
+    """The OTB-2013 / OTB-100 targets with a folder under ``root``, in benchmark order, and the
+    other sub-folders of ``root`` with the reason each was skipped (``{folder: reason}``).
+
+    A folder counts when its name is a target's (``Jogging`` holds Jogging-1 and Jogging-2);
+    hidden folders and ``annotations`` are not sequences and are not reported.
+    """
+    if root is None:
+        raise DatasetError("subset 'available' needs the sequences root folder")
+    root = Path(root)
+    if not root.is_dir():
+        raise DatasetError(f"sequences root {root} is not a folder")
+    pool = dict.fromkeys(list(otb2013_frames()) + list(attributes_table("otb100")))
+    names, used = [], set()
+    for n in pool:
+        folder = _folder_and_gt(n, root)[0]
+        if (root / folder).is_dir():
+            names.append(n)
+            used.add(folder)
+    skipped = {}
+    for d in sorted((p for p in root.iterdir() if p.is_dir()), key=lambda p: _natural_key(p.name)):
+        if d.name in used or d.name.startswith(".") or d.name in NOT_SEQUENCES:
+            continue
+        if not (d / "img").is_dir():
+            skipped[d.name] = "no img/ folder: not an OTB sequence"
+        else:
+            skipped[d.name] = f"not an OTB-2013 / OTB-100 target name (run it with --subset {d.name})"
+    return names, skipped
 
 
 # ----------------------------------------------------------------------------- loaders

@@ -38,6 +38,13 @@ def bench(root, subset, trackers, runs, seeds, workers, executor, scheduler, att
     if scheduler and executor != "dask":
         raise CaftrackError("--scheduler needs --executor dask")
     attrs = resolve_attributes(attributes)
+    if subset.strip() == "available":
+        from ..bench.datasets import available_targets
+
+        found, skipped = available_targets(root)
+        if skipped and found:
+            click.echo(f"--subset available: {len(found)} sequence(s); skipped {len(skipped)} folder(s) of {root}: "
+                       + "; ".join(f"{d} ({why})" for d, why in skipped.items()), err=True)
     sequences = load_otb(root, subset, attributes=attrs, annotations=annotations)
     meta = {
         "root": str(Path(root).resolve()),
@@ -49,6 +56,9 @@ def bench(root, subset, trackers, runs, seeds, workers, executor, scheduler, att
         sequences, names, runs, seeds=seeds, workers=workers, executor=executor,
         scheduler=scheduler, progress=not no_progress, meta=meta,
     )
+    rerun = summary.rerun_line()
+    if rerun:
+        click.echo(rerun, err=True)
     click.echo(summary.line())
     if summary.failed:
         # a CaftrackError: the CLI prints this one line and exits with status 2

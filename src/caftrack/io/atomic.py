@@ -122,6 +122,11 @@ class PartialFile:
                               f"lines are kept in {self.partial}") from None
         return self.path
 
+    def close(self) -> None:
+        """Close the partial file and leave it where it is (neither committed nor removed)."""
+        if self._fh is not None and not self._fh.closed:
+            self._fh.close()
+
     def abort(self) -> None:
         """Close and remove the partial file; the target is untouched."""
         if self._fh is not None and not self._fh.closed:
