@@ -7,6 +7,8 @@ take larger values, but one range for every tracker keeps ``--seed`` meaning the
 
 from __future__ import annotations
 
+import operator
+
 from .errors import ConfigError
 
 #: the largest seed (OpenCV's RNG seed is a C int)
@@ -15,13 +17,12 @@ SEED_MAX = 2**31 - 1
 
 def check_seed(seed, what: str = "seed") -> int:
     """``seed`` as an ``int`` in ``[0, SEED_MAX]``, else :class:`ConfigError` naming ``what``."""
-    if isinstance(seed, bool) or not isinstance(seed, int):
-        try:
-            if isinstance(seed, bool) or float(seed) != int(seed):
-                raise ValueError
-            seed = int(seed)
-        except (TypeError, ValueError, OverflowError):
-            raise ConfigError(f"{what} must be a whole number in 0..{SEED_MAX}, got {seed!r}") from None
+    try:
+        if isinstance(seed, bool):
+            raise TypeError
+        seed = operator.index(seed)  # int, numpy integers; not floats, strings or bools
+    except TypeError:
+        raise ConfigError(f"{what} must be a whole number in 0..{SEED_MAX}, got {seed!r}") from None
     if not 0 <= seed <= SEED_MAX:
         raise ConfigError(f"{what} must be in 0..{SEED_MAX}, got {seed}")
     return int(seed)

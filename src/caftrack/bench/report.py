@@ -32,7 +32,7 @@ from typing import Iterable, Mapping, Sequence as Seq
 
 import numpy as np
 
-from ..errors import CaftrackError, DatasetError
+from ..errors import AnnotationError, CaftrackError, DatasetError
 from ..io.atomic import atomic_write_text
 from .datasets import ATTRIBUTE_NAMES, ATTRIBUTES
 from .runner import (
@@ -147,7 +147,12 @@ def _score(tracker: str, folder: Path, gts, attrs) -> TrackerScore:
 
     scores = {}
     for n, gt in gts.items():
-        scores[n] = score_sequence(n, read_boxes(folder / f"{n}.txt"), gt)
+        path = folder / f"{n}.txt"
+        try:
+            scores[n] = score_sequence(n, read_boxes(path), gt)
+        except CaftrackError as exc:  # name the tracker, seed folder and file, not only the sequence
+            text = str(exc)
+            raise AnnotationError(f"tracker {tracker}: {text if str(path) in text else f'{path}: {text}'}") from None
     return TrackerScore(tracker, scores, {n: attrs.get(n, frozenset()) for n in gts})
 
 

@@ -45,7 +45,7 @@ def cli() -> None:
 def main(argv: list[str] | None = None) -> int:
     """Entry point: run the CLI, turning CaftrackError into a one-line message and exit 2."""
     try:
-        rv = cli.main(args=argv, standalone_mode=False)
+        rv = cli.main(args=argv, prog_name="caftrack", standalone_mode=False)
     except CaftrackError as exc:
         click.echo(f"caftrack: error: {exc}", err=True)
         return 2
