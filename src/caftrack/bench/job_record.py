@@ -20,7 +20,6 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
@@ -55,11 +54,6 @@ def _package_version() -> str:
     return __version__
 
 
-@lru_cache(maxsize=None)
-def _weights_digest(path: str, size: int, mtime_ns: int) -> str | None:
-    return file_sha256(path)
-
-
 def tracker_fingerprint(name: str) -> dict[str, Any]:
     """Canonical name and settings of tracker ``name`` (see the module docstring)."""
     from ..registry import parse
@@ -72,12 +66,7 @@ def tracker_fingerprint(name: str) -> dict[str, Any]:
         for k in ("seed", "threads"):  # the seed is the job's; threads is how it ran, not what
             cfg.pop(k, None)
         weights = Path(cfg["weights"]) if cfg.get("weights") else shipped_weights_path()
-        try:
-            st = weights.stat()
-            digest = _weights_digest(str(weights), st.st_size, st.st_mtime_ns)
-        except OSError:
-            digest = None
-        return {"name": spec.name, "family": "caf", "config": _plain(cfg), "weights_sha256": digest}
+        return {"name": spec.name, "family": "caf", "config": _plain(cfg), "weights_sha256": file_sha256(weights)}
     import cv2
 
     return {"name": spec.name, "family": spec.family, "opencv": cv2.__version__}
