@@ -235,3 +235,19 @@ def test_killed_bench_resumes_to_the_same_bytes(tmp_path):
     assert inv["ran"] == 1 and inv["skipped"] == 1
     assert boxes_files(runs) == boxes_files(whole)
     assert not list(runs.rglob(".*")) and len(read_boxes(runs / "opencv-csrt" / "SynB.txt")) == 30
+
+
+def test_truncated_jpeg_fails_its_job_with_a_named_error(data, tmp_path, capsys):
+    """Issue 8 case 3 in bench: the job stops at the cut frame instead of tracking gray pixels."""
+    root = tmp_path / "otb"
+    shutil.copytree(data, root)
+    frame = root / "SynB" / "img" / "0010.jpg"
+    frame.write_bytes(frame.read_bytes()[:600])
+    runs = tmp_path / "runs"
+    assert bench(root, runs, trackers="opencv-kcf") == 2
+    err = (runs / "opencv-kcf" / "SynB.error.txt").read_text()
+    assert "FrameError" in err and "0010.jpg is a truncated JPEG" in err
+    assert not (runs / "opencv-kcf" / "SynB.txt").exists()
+    partial = (runs / "opencv-kcf" / ".SynB.txt.partial").read_text().splitlines()
+    assert len(partial) == 9  # the boxes tracked before the cut frame, kept until the job reruns
+    assert len(read_boxes(runs / "opencv-kcf" / "SynA.txt")) == 15

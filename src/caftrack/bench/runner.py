@@ -3,25 +3,36 @@ Figs. 4-5 of the paper (OTB-2013, each tracker started from the first frame's gr
 run to the end without re-initialisation, as the OTB toolkit's ``main_running.m``).
 
 One **job** = ``(tracker, sequence, seed)``; :func:`run_job` is the only function executors
-run, so the serial, process-pool and Dask executors give the same result files.
+run, so the serial, process-pool and Dask executors give the same result files. Workers
+*return* a job's results and the client writes them (:func:`store_result`), so Dask workers
+need no access to ``RUNS``.
 
 Run folder layout (``RUNS``)::
 
     RUNS/manifest.json                   what was run: trackers, subset, seeds, root, versions,
-                                         wall time, workers, executor, per-sequence attributes
+                                         wall time, workers, executor, per-sequence attributes,
+                                         and per invocation the jobs rerun and why
     RUNS/errors.log                      every failed job: a header line + its traceback
     RUNS/<tracker>/<Seq>.txt             seed 0: OTB results, one 1-based "x,y,w,h" line per frame
     RUNS/<tracker>/<Seq>.times.txt       seconds per frame (init for frame 1, update after), one a line
     RUNS/<tracker>/<Seq>.frames.csv      CAF variants: per-frame log (box, confidence, fusion
                                          weights, updated, seconds; caftrack.io.track_log)
+    RUNS/<tracker>/<Seq>.job.json        the job's record: fingerprint and the files' SHA-256
     RUNS/<tracker>/<Seq>.error.txt       the traceback of a failed job (removed when it succeeds)
+    RUNS/<tracker>/.<Seq>.txt.partial    local executors: the boxes of a running job, flushed per
+                                         frame (left by a failed or killed job until it reruns)
+    RUNS/<tracker>/stale/<Seq>.*         the files of a job that was rerun (damaged or stale)
     RUNS/<tracker>/seed-<k>/<Seq>.*      the same files for seed k >= 1
 
 So ``RUNS/<tracker>`` is an ordinary OTB results folder (what ``caftrack score`` and published
 results use) for seed 0. Every file is written atomically (temporary file + ``os.replace``)
-and ``<Seq>.txt`` is written **last**: its presence means the job is complete, and a rerun
-skips exactly those jobs (resume after a crash or kill: leftover temporary files of
-unfinished jobs are removed and those jobs rerun).
+and ``<Seq>.txt`` is written **last**. A rerun skips a job only when it is done in the sense of
+:mod:`caftrack.bench.job_record` (files complete, one entry per frame, checksums and
+fingerprint - tracker and full config, weights, seed, sequence, package version - unchanged);
+every other job is rerun after its files are moved to ``stale/``, and leftover temporary and
+partial files of unfinished jobs are removed. The run folder and every job folder are checked
+to be writable before the first job, and a run folder made from another sequences root is
+refused.
 
 Executors
 ---------
@@ -41,7 +52,7 @@ Executors
 
   and pass that address: ``caftrack bench ... --executor dask --scheduler tcp://10.0.0.5:8786``
   (keep the Python process holding ``cluster`` alive meanwhile). The workers need caftrack
-  installed and the same paths visible.
+  installed and the sequences at the same paths; ``RUNS`` only has to exist on the client.
 
 Whatever the executor, each job sets OpenCV to one thread and seeds the tracker, and CAF gets
 ``threads=1`` (torch) whenever jobs run in parallel (``workers > 1`` or Dask): results are then
