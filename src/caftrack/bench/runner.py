@@ -325,12 +325,16 @@ def _iter_local(jobs: list[Job], workers: int) -> Iterable[tuple[Job, dict]]:
 
     with ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn"), initializer=_init_worker) as ex:
         futs = {ex.submit(run_job, j): j for j in jobs}
-        for f in as_completed(futs):
-            j = futs[f]
-            try:
-                yield j, f.result()
-            except Exception:  # a worker died (e.g. killed, segfault in OpenCV)
-                yield j, _crash(j)
+        try:
+            for f in as_completed(futs):
+                j = futs[f]
+                try:
+                    yield j, f.result()
+                except Exception:  # a worker died (e.g. killed, segfault in OpenCV)
+                    yield j, _crash(j)
+        finally:  # the client stopped (an error storing results, Ctrl-C): start no more jobs
+            for f in futs:
+                f.cancel()
 
 
 def _crash(j: Job) -> dict:
@@ -520,7 +524,7 @@ def run_benchmark(
         it = _iter_dask(todo, workers, scheduler) if executor == "dask" else _iter_local(todo, workers)
         try:
             for job, r in it:
-                store_result(job, r)
+                store_result(job, r)  # as each job ends: a later crash loses only the jobs still running
                 summary.ran += 1
                 if r["status"] != "ok":
                     summary.failed.append(r["key"])
@@ -528,6 +532,7 @@ def run_benchmark(
                 bar.set_postfix_str(r["key"], refresh=False)
                 bar.update(1)
         finally:
+            it.close()
             bar.close()
     summary.wall_seconds = time.perf_counter() - t0
     _write_manifest(runs, sequences, trackers, seeds, workers, executor, scheduler, summary, meta)

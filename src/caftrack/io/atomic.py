@@ -84,6 +84,9 @@ class PartialFile:
         try:
             self.path.parent.mkdir(parents=True, exist_ok=True)
             self._fh = open(self.partial, "w", encoding="utf-8", newline="\n")
+        except (FileExistsError, NotADirectoryError) as exc:
+            where = exc.filename or self.path.parent
+            raise OutputError(f"{what} {self.path} cannot be written: {where} is not a folder") from None
         except OSError as exc:
             raise OutputError(f"{what} {self.path} cannot be written: {_reason(exc)}") from None
         if header is not None:
