@@ -142,7 +142,7 @@ def _ground_truth(names, manifest, root, annotations):
     return gts
 
 
-def _score(tracker: str, folder: Path, gts, attrs) -> TrackerScore:
+def _score(tracker: str, folder: Path, gts, attrs, seed: int | None = None) -> TrackerScore:
     from ..io.results import read_boxes
 
     scores = {}
@@ -152,7 +152,8 @@ def _score(tracker: str, folder: Path, gts, attrs) -> TrackerScore:
             scores[n] = score_sequence(n, read_boxes(path), gt)
         except CaftrackError as exc:  # name the tracker, seed folder and file, not only the sequence
             text = str(exc)
-            raise AnnotationError(f"tracker {tracker}: {text if str(path) in text else f'{path}: {text}'}") from None
+            who = f"tracker {tracker}" + (f", seed {seed}" if seed is not None else "")
+            raise AnnotationError(f"{who}: {text if str(path) in text else f'{path}: {text}'}") from None
     return TrackerScore(tracker, scores, {n: attrs.get(n, frozenset()) for n in gts})
 
 
@@ -212,10 +213,10 @@ def build_report(
     gts = _ground_truth(covered, manifest, root, annotations)
     columns = []
     for t in trackers:
-        col = Column(t, "run", _score(t, job_dir(runs, t, 0), gts, attrs), fps=_fps(runs, t, covered))
+        col = Column(t, "run", _score(t, job_dir(runs, t, 0), gts, attrs, 0), fps=_fps(runs, t, covered))
         for k in list_seeds(runs, t):
             if all(results_path(runs, t, n, k).is_file() for n in covered):
-                col.seed_scores[k] = col.score if k == 0 else _score(t, job_dir(runs, t, k), gts, attrs)
+                col.seed_scores[k] = col.score if k == 0 else _score(t, job_dir(runs, t, k), gts, attrs, k)
         columns.append(col)
     taken = set(trackers)
     for pub in published:
