@@ -105,7 +105,7 @@ def test_other_settings_are_rerun(data, reference, tmp_path, monkeypatch):
     monkeypatch.setattr(caftrack, "__version__", "9.9")
     assert bench(data, runs, "--seeds", "2") == 0
     why = last_invocation(runs)["reruns"]
-    assert len(why) == 12 and set(why.values()) == {f"settings changed (caftrack: 0.1.0 -> 9.9)"}
+    assert len(why) == 12 and set(why.values()) == {"settings changed (caftrack: 0.1.0 -> 9.9)"}
     assert boxes_files(runs) == boxes_files(reference)
 
 

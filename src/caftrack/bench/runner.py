@@ -70,9 +70,7 @@ import time
 import traceback
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Iterable, Mapping
-
-import numpy as np
+from typing import Any, Iterable, Mapping
 
 from ..errors import CaftrackError, DatasetError, OutputError
 from ..io.atomic import atomic_write_text
