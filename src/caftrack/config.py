@@ -9,10 +9,12 @@ own choice, marked **gap** with the reason. docs/deviations.md collects the gaps
 
 from __future__ import annotations
 
+import numbers
 from dataclasses import asdict, dataclass, fields, replace
 from typing import Literal
 
 from .errors import ConfigError
+from .seeds import check_seed
 
 Fusion = Literal["adaptive", "average", "gray", "gradient"]
 FUSIONS: tuple[str, ...] = ("adaptive", "average", "gray", "gradient")
@@ -149,6 +151,9 @@ class CAFConfig:
         return asdict(self)
 
     def __post_init__(self) -> None:
+        for f in fields(self):
+            object.__setattr__(self, f.name, _coerce(f.name, getattr(self, f.name)))
+        check_seed(self.seed)
         object.__setattr__(self, "classifiers", tuple(self.classifiers))
         object.__setattr__(self, "transition_std", tuple(float(v) for v in self.transition_std))
         if self.fusion not in FUSIONS:
@@ -203,8 +208,12 @@ def _coerce(name: str, value):
     kind = _OPTIONAL.get(name, type(default))
     if value is None and name in _OPTIONAL:
         return None
-    if kind is float and isinstance(value, int) and not isinstance(value, bool):
+    if isinstance(value, bool) and kind is not bool:
+        raise ConfigError(f"CAFConfig.{name} takes a {kind.__name__}, got {value!r}")
+    if kind is float and isinstance(value, numbers.Real):
         return float(value)
+    if kind is int and isinstance(value, numbers.Integral):
+        return int(value)
     if kind is tuple and isinstance(value, list):
         value = tuple(value)
     if kind is int and isinstance(value, bool) or not isinstance(value, kind):

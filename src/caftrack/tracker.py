@@ -34,7 +34,7 @@ from .correlation_filter import CorrelationFilter
 from .errors import CaftrackError, FrameError
 from .features import channel_features, to_gray
 from .fusion import adaptive_weights, fixed_weights, fuse
-from .interface import Tracker, TrackResult
+from .interface import Tracker, TrackResult, check_frame
 from .motion import bound_aspect, seed_states, transition_std, velocity
 from .particle_filter import ParticleFilter
 from .samples import SamplePool, first_frame_positive_states, negative_patches
@@ -71,9 +71,7 @@ class CAFTracker(Tracker):
 
     # -- helpers -------------------------------------------------------------------------
     def _check(self, frame: np.ndarray) -> None:
-        if (not isinstance(frame, np.ndarray) or frame.dtype != np.uint8 or frame.ndim not in (2, 3)
-                or (frame.ndim == 3 and frame.shape[2] not in (1, 3))):
-            raise FrameError("a frame must be a uint8 numpy array, gray (H,W) or BGR (H,W,3)")
+        check_frame(frame)
         shape = frame.shape[:2]
         if self._frame_shape is not None and shape != self._frame_shape:
             raise FrameError(f"frame size changed from {self._frame_shape[1]}x{self._frame_shape[0]} "
