@@ -33,8 +33,13 @@ class Classifier(nn.Module):
         """``(N, 1024)`` features -> ``(N,)`` confidences in (0, 1)."""
         return torch.sigmoid(self.head(self.encoder(x))).squeeze(-1)
 
-    def confidence(self, x: torch.Tensor) -> torch.Tensor:
+    def confidence(self, x: torch.Tensor, precision: str = "float32") -> torch.Tensor:
+        """Confidences without autograd; ``precision="bfloat16"`` runs the matrix products in
+        bfloat16 (``torch.autocast``; AMX / AVX-512-BF16 on recent x86 CPUs) and returns float32."""
         with torch.inference_mode():
+            if precision == "bfloat16":
+                with torch.autocast("cpu", dtype=torch.bfloat16):
+                    return self.forward(x).float()
             return self.forward(x)
 
     def fine_tune(self, x: torch.Tensor, y: torch.Tensor, iterations: int, learning_rate: float,

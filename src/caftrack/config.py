@@ -21,7 +21,7 @@ FUSIONS: tuple[str, ...] = ("adaptive", "average", "gray", "gradient")
 #: the classifiers a tracker can fuse: the paper's two auto-encoder classifiers (III.B) and
 #: caf-plus's correlation filter and colour model (docs/caf-plus.md)
 CLASSIFIERS: tuple[str, ...] = ("gray", "gradient", "dcf", "color")
-Estimate = Literal["max", "top-mean"]
+Precision = Literal["float32", "bfloat16"]
 
 
 @dataclass(frozen=True)
@@ -47,8 +47,6 @@ class CAFConfig:
     #: Gap: Eq. (4) divides by |u_j - u| * sigma_j^2, which is 0 for identical means or
     #: identical particles. Both factors are floored at this epsilon (see fusion.py).
     fusion_eps: float = 1e-6
-    #: caf-plus: Eq. (4)'s distance |u_j - u| floored at this many state units (pixels); 0 = eps
-    fusion_distance_floor: float = 0.0
 
     # --- online update (III.C, IV.A) ----------------------------------------------------
     update_threshold: float = 0.8  # IV.A "confidence threshold was set to 0.8" (tau)
@@ -106,13 +104,6 @@ class CAFConfig:
     scale_count: int = 17
     scale_step: float = 1.03
     scale_learning_rate: float = 0.025
-    #: "max" = the particle of maximum weight (Algorithm 1); "top-mean" = the mean state of
-    #: the top_fraction particles by fused confidence
-    estimate: Estimate = "max"
-    #: re-detection: when the last frame's max fused confidence was below this, the correlation
-    #: filter searches a 3x3 grid of windows around the prediction (each offset by half a
-    #: window) and the frame uses the window with the strongest peak; 0 = off
-    redetect_below: float = 0.0
     #: update gate: below this max fused confidence the frame is not learned from (no new
     #: positive, no fine-tuning, no filter / histogram update), so an occluder is not learned
     update_gate: float = 0.0
@@ -129,6 +120,11 @@ class CAFConfig:
     # colour model (color_model.py; Staple's values)
     color_learning_rate: float = 0.04
     color_inner: float = 0.2
+
+    # --- speed ----------------------------------------------------------------------------
+    #: precision of the classifiers' forward passes over the particles: "float32" (exact) or
+    #: "bfloat16" (torch.autocast; fine-tuning stays float32). docs/caf-plus.md has its accuracy.
+    precision: Precision = "float32"
 
     # --- misc ---------------------------------------------------------------------------
     seed: int = 0  # every random choice (particles, negatives) draws from this seed
@@ -181,14 +177,12 @@ class CAFConfig:
                      "seed_std", "update_gate", "dcf_learning_rate", "color_learning_rate", "scale_learning_rate"):
             if not getattr(self, name) >= 0:
                 raise ConfigError(f"{name} must be >= 0")
-        if not 0 <= self.redetect_below <= 1:
-            raise ConfigError("redetect_below must be in [0, 1]")
         if not 0 <= self.seed_fraction <= 1:
             raise ConfigError("seed_fraction must be in [0, 1]")
         if self.aspect_bound and self.aspect_bound < 1:
             raise ConfigError("aspect_bound must be 0 (free) or >= 1")
-        if self.estimate not in ("max", "top-mean"):
-            raise ConfigError("estimate must be 'max' or 'top-mean'")
+        if self.precision not in ("float32", "bfloat16"):
+            raise ConfigError("precision must be 'float32' or 'bfloat16'")
         if self.dcf_cell < 1 or self.dcf_template_area < 16 * self.dcf_cell**2:
             raise ConfigError("dcf_template_area must hold at least 4x4 cells")
         if self.scale_count < 3 or self.scale_step <= 1:

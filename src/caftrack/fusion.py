@@ -41,19 +41,14 @@ def state_mean_variance(states: torch.Tensor, confidence: torch.Tensor, fraction
 
 
 def adaptive_weights(states: torch.Tensor, confidences: torch.Tensor, fraction: float = 0.1,
-                     eps: float = 1e-6, distance_floor: float = 0.0) -> torch.Tensor:
-    """Fusion weights ``a_j`` of Eq. (1)-(5) for ``confidences`` of shape ``(M, N)``; returns ``(M,)`` float64.
-
-    ``distance_floor`` (caf-plus, docs/caf-plus.md) floors Eq. (4)'s ``|u_j - u|`` at that many
-    state units (pixels, for translation) instead of ``eps``: a classifier whose mean happens
-    to fall within a pixel of the consensus is not given an unbounded weight for it.
-    """
+                     eps: float = 1e-6) -> torch.Tensor:
+    """Fusion weights ``a_j`` of Eq. (1)-(5) for ``confidences`` of shape ``(M, N)``; returns ``(M,)`` float64."""
     means, variances = zip(*(state_mean_variance(states, c, fraction) for c in confidences))
     means_t = torch.stack(means)  # (M, 6)
     var_t = torch.stack(variances)  # (M,)
     u = means_t.mean(0)  # Eq. (3)
     dist = torch.linalg.vector_norm(means_t - u, dim=1)
-    a_hat = 1.0 / (dist.clamp_min(max(eps, distance_floor)) * var_t.clamp_min(eps))  # Eq. (4), factors floored
+    a_hat = 1.0 / (dist.clamp_min(eps) * var_t.clamp_min(eps))  # Eq. (4), factors floored at eps
     return a_hat / a_hat.sum()  # Eq. (5)
 
 

@@ -100,7 +100,7 @@ class CAFTracker(Tracker):
             t0 = time.perf_counter()
             feats = channel_features(patches, ch)
             t1 = time.perf_counter()
-            conf[rows.index(ch)] = self._classifiers[ch].confidence(feats)
+            conf[rows.index(ch)] = self._classifiers[ch].confidence(feats, self.config.precision)
             t_feat += t1 - t0
             t_fwd += time.perf_counter() - t1
         return {"features": t_feat, "forward": t_fwd}
@@ -115,8 +115,7 @@ class CAFTracker(Tracker):
     def _weights(self, states: torch.Tensor, conf: torch.Tensor) -> torch.Tensor:
         cfg = self.config
         if cfg.fusion == "adaptive":
-            return adaptive_weights(states, conf, cfg.top_fraction, cfg.fusion_eps,
-                                    cfg.fusion_distance_floor)  # Eq. (1)-(5)
+            return adaptive_weights(states, conf, cfg.top_fraction, cfg.fusion_eps)  # Eq. (1)-(5)
         if cfg.fusion == "average" and conf.shape[0] != 2:
             return torch.full((conf.shape[0],), 1.0 / conf.shape[0], dtype=torch.float64)
         return fixed_weights(cfg.fusion)
@@ -151,7 +150,6 @@ class CAFTracker(Tracker):
             self._scale = ScaleFilter((w, h), cfg.scale_count, cfg.scale_step)
             self._scale.learn(frame, center, (w, h))
         self._drift = torch.zeros(6, dtype=torch.float64)
-        self._lost = False
 
     def _plus_detect(self, frame: np.ndarray, state: torch.Tensor) -> dict:
         """Search window around the predicted centre; the filter's response and the colour map."""
@@ -159,23 +157,10 @@ class CAFTracker(Tracker):
         pred = (float(state[0] + self._drift[0]), float(state[1] + self._drift[1]))
         window = self._window(pred, scale)
         patch = window.cut(frame)
-        out: dict = {"window": window, "redetected": False}
+        out: dict = {"window": window}
         if self._dcf is not None:
             out["response"] = self._dcf.response(patch)
             out["peak"], out["peak_value"] = self._dcf.peak(out["response"], window)
-            if self._lost:  # re-detection: the strongest peak over a 3x3 grid of windows
-                half = (window.size[0] / 2, window.size[1] / 2)
-                for dy in (-1, 0, 1):
-                    for dx in (-1, 0, 1):
-                        if dx == dy == 0:
-                            continue
-                        w2 = self._window((pred[0] + dx * half[0], pred[1] + dy * half[1]), scale)
-                        p2 = w2.cut(frame)
-                        r2 = self._dcf.response(p2)
-                        peak2, value2 = self._dcf.peak(r2, w2)
-                        if value2 > out["peak_value"]:
-                            window, patch = w2, p2
-                            out.update(window=w2, response=r2, peak=peak2, peak_value=value2, redetected=True)
             if not self._dcf_reference_set:
                 self._dcf.reference = max(out["peak_value"], 1e-3)
                 self._dcf_reference_set = True
@@ -269,9 +254,6 @@ class CAFTracker(Tracker):
         best = self._pf.observe(fused, cfg.likelihood_sigma)  # Eq. (9), (11), max weight
         max_conf = float(fused.max())
         estimate = states[best].clone()
-        if cfg.estimate == "top-mean":
-            top = torch.topk(fused, max(1, int(round(cfg.top_fraction * states.shape[0])))).indices
-            estimate = states[top].mean(0)
         t3 = time.perf_counter()
         if self._scale is not None:
             box_now = state_to_box(previous, cfg.patch_size)
@@ -281,7 +263,7 @@ class CAFTracker(Tracker):
             self._pf.states[:, SCALE] = estimate[SCALE]
         learn = max_conf >= cfg.update_gate
         if learn:
-            patch = patches[best] if cfg.estimate == "max" and self._scale is None and patches is not None else \
+            patch = patches[best] if self._scale is None and patches is not None else \
                 warp_patches(gray, estimate[None], cfg.patch_size)[0]
             self._pool.add(patch.clone())  # a copy: a view would keep all N patches alive
         updated = learn and max_conf < cfg.update_threshold and bool(self._active())
@@ -293,18 +275,14 @@ class CAFTracker(Tracker):
             self._plus_learn(frame, estimate, detection)
         if cfg.velocity:
             self._drift = velocity(previous, estimate, cfg.velocity)
-        if self._plus:
-            self._lost = max_conf < cfg.redetect_below
-            if detection.get("redetected"):
-                self._drift = torch.zeros(6, dtype=torch.float64)  # the old velocity is stale
+
         self._estimate = estimate
         t4 = time.perf_counter()
         box = state_to_box(estimate, cfg.patch_size)
         timings = {"detect": t_detect - t0, "warp": t1 - t_detect, **times, "fusion": t3 - t2, "update": t4 - t3, "total": t4 - t0}
         info = {f"weight_{name}": float(weights[i]) for i, name in enumerate(rows)}
         info.update(updated=bool(updated), timings=timings)
-        if self._plus:
-            info["redetected"] = bool(detection.get("redetected", False))
+
         return TrackResult(box=box, confidence=max_conf, info=info)
 
 
