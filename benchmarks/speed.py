@@ -82,7 +82,7 @@ def header(args, n) -> None:
 
 def per_stage(args, seq, frames) -> None:
     n = len(frames)
-    seconds, stages, boxes, updates, init_s = track_once(args.tracker, frames, seq.init_box(), args.seed, args.threads)
+    seconds, stages, boxes, updates, init_s = track_once(args.tracker, frames, seq.init_box, args.seed, args.threads)
     print(f"# {args.tracker} speed: {seq.name}, {n} frames ({n - 1} timed)")
     header(args, n)
     print(f"# init: {init_s * 1e3:.0f} ms")
@@ -108,7 +108,7 @@ def compare(args, seq, frames) -> None:
     p90 = {k: [] for k in names}
     for r in range(args.rounds):
         for name in names:
-            seconds, _, boxes, updates, _ = track_once(name, frames, seq.init_box(), args.seed, args.threads)
+            seconds, _, boxes, updates, _ = track_once(name, frames, seq.init_box, args.seed, args.threads)
             ms = seconds * 1e3
             med[name].append(float(np.median(ms)))
             p90[name].append(float(np.percentile(ms, 90)))

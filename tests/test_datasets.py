@@ -1,4 +1,5 @@
-"""caftrack.bench.datasets: OTB loaders on tiny synthetic sequences in each quirky layout."""
+"""caftrack.bench.datasets and caftrack.io.otb: OTB loaders on tiny synthetic sequences in each
+quirky layout, subsets and attribute tables."""
 
 from pathlib import Path
 
@@ -7,7 +8,9 @@ import numpy as np
 import pytest
 
 from caftrack.bench import datasets as D
-from caftrack.errors import DatasetError, FrameError
+from caftrack.errors import AnnotationError, DatasetError, FrameError, FrameRangeError
+from caftrack.io import otb
+from caftrack.io.frames import open_source
 from caftrack.io.results import read_boxes
 
 _RGB = cv2.imencode(".jpg", np.full((6, 8, 3), (10, 120, 240), np.uint8))[1].tobytes()
@@ -35,7 +38,7 @@ def test_tab_delimited_rgb_sequence(tmp_path):
     make_seq(tmp_path, "Foo", 5, {"groundtruth_rect.txt": lines(5, "\t")})
     s = D.load_otb_sequence(tmp_path, "Foo")
     assert s.name == "Foo" and len(s) == 5
-    assert s.init_box() == (0.0, 100.0, 20.0, 30.0)  # 1-based (1, 101) -> 0-based (0, 100)
+    assert s.init_box == (0.0, 100.0, 20.0, 30.0)  # 1-based (1, 101) -> 0-based (0, 100)
     np.testing.assert_array_equal(s.ground_truth[4], [4, 104, 20, 30])
     f = s.read_frame(0)
     assert f.dtype == np.uint8 and f.shape == (6, 8, 3)
@@ -57,7 +60,7 @@ def test_david_starts_at_image_300(tmp_path):
     s = D.load_otb_sequence(tmp_path, "David")
     assert len(s) == 471
     assert s.frames[0].name == "0300.jpg" and s.frames[-1].name == "0770.jpg"
-    assert s.init_box() == (0.0, 100.0, 20.0, 30.0)  # gt line 1 belongs to image 300
+    assert s.init_box == (0.0, 100.0, 20.0, 30.0)  # gt line 1 belongs to image 300
 
 
 def test_david_needs_only_its_own_images(tmp_path):
@@ -79,10 +82,10 @@ def test_jogging_two_targets_share_one_folder(tmp_path):
     j1 = D.load_otb_sequence(tmp_path, "Jogging-1")
     j2 = D.load_otb_sequence(tmp_path, "Jogging-2")
     assert j1.frames == j2.frames and len(j1) == 307
-    assert j1.init_box() == (0.0, 100.0, 20.0, 30.0)
-    assert j2.init_box() == (49.0, 149.0, 20.0, 30.0)
+    assert j1.init_box == (0.0, 100.0, 20.0, 30.0)
+    assert j2.init_box == (49.0, 149.0, 20.0, 30.0)
     assert j1.attributes == frozenset({"OPR", "OCC", "DEF"})
-    assert D.otb_names("available", tmp_path) == ["Jogging-1", "Jogging-2"]
+    assert otb.otb_names("available", tmp_path) == ["Jogging-1", "Jogging-2"]
 
 
 def test_tiger1_ope_starts_at_image_6(tmp_path):
@@ -90,7 +93,7 @@ def test_tiger1_ope_starts_at_image_6(tmp_path):
     s = D.load_otb_sequence(tmp_path, "Tiger1")
     assert len(s) == 349 and s.ground_truth.shape == (349, 4)
     assert s.frames[0].name == "0006.jpg" and s.frames[-1].name == "0354.jpg"
-    assert s.init_box() == (5.0, 105.0, 20.0, 30.0)  # gt line 6
+    assert s.init_box == (5.0, 105.0, 20.0, 30.0)  # gt line 6
 
 
 def test_ground_truth_falls_back_to_annotations_dir(tmp_path):
@@ -99,7 +102,7 @@ def test_ground_truth_falls_back_to_annotations_dir(tmp_path):
     (tmp_path / "annotations").mkdir()
     (tmp_path / "annotations" / "Tiger1.txt").write_text("\n".join(lines(354)))
     s = D.load_otb_sequence(seqs, "Tiger1")
-    assert len(s) == 349 and s.init_box() == (5.0, 105.0, 20.0, 30.0)
+    assert len(s) == 349 and s.init_box == (5.0, 105.0, 20.0, 30.0)
 
 
 def test_invalid_ground_truth_rows_are_kept(tmp_path):
@@ -126,8 +129,14 @@ def test_fewer_images_than_ground_truth_raises(tmp_path):
 
 def test_ground_truth_count_mismatch_with_table_raises(tmp_path):
     make_seq(tmp_path, "Football1", 81, {"groundtruth_rect.txt": lines(70)})
-    with pytest.raises(DatasetError, match=r"Football1.*70.*74"):
+    with pytest.raises(FrameRangeError, match=r"Football1.*groundtruth_rect.txt has 70 boxes.*expects 74 \(frames 1-74\)"):
         D.load_otb_sequence(tmp_path, "Football1")
+    # the toolkit annotations are cut by the same rule, with the same error
+    (tmp_path / "annotations").mkdir()
+    (tmp_path / "annotations" / "Football1.txt").write_text("\n".join(lines(70)) + "\n")
+    with pytest.raises(FrameRangeError, match=r"Football1.*Football1.txt has 70 boxes.*expects 74"):
+        otb.annotation_ground_truth(tmp_path / "annotations", "Football1")
+    assert issubclass(FrameRangeError, AnnotationError) and issubclass(FrameRangeError, DatasetError)
 
 
 def test_missing_folder_and_ground_truth(tmp_path):
@@ -186,33 +195,33 @@ def test_sequence_is_frozen_and_ground_truth_read_only(tmp_path):
 
 
 def test_otb_names_and_attribute_tables():
-    n13 = D.otb_names("otb2013")
+    n13 = otb.otb_names("otb2013")
     assert len(n13) == 51 and n13[0] == "Basketball" and n13[-1] == "Woman"
     assert "Jogging-1" in n13 and "Jogging-2" in n13 and "Jogging" not in n13
-    n100 = D.otb_names("otb100")
+    n100 = otb.otb_names("otb100")
     assert len(n100) == 100 and set(n13) <= set(n100) and "Human4-2" in n100
-    assert D.otb_names("Car4, David,Car4") == ["Car4", "David"]
-    assert D.otb_names(["Tiger1"]) == ["Tiger1"]
+    assert otb.otb_names("Car4, David,Car4") == ["Car4", "David"]
+    assert otb.otb_names(["Tiger1"]) == ["Tiger1"]
     with pytest.raises(DatasetError):
-        D.otb_names("available")
-    t = D.attributes_table("otb2013")
+        otb.otb_names("available")
+    t = otb.attributes_table("otb2013")
     assert len(t) == 51 and t["Tiger1"] == frozenset({"IV", "OPR", "OCC", "DEF", "MB", "FM", "IPR"})
-    counts = {a: sum(a in f for f in t.values()) for a in D.ATTRIBUTES}
+    counts = {a: sum(a in f for f in t.values()) for a in otb.ATTRIBUTES}
     # the OTB-2013 paper's attribute counts
     assert counts == {"IV": 25, "OPR": 39, "SV": 28, "OCC": 29, "DEF": 19, "MB": 12, "FM": 17,
                       "IPR": 31, "OV": 6, "BC": 21, "LR": 4}
-    assert len(D.attributes_table("otb100")) == 100
-    assert D.ATTRIBUTES == ("IV", "OPR", "SV", "OCC", "DEF", "MB", "FM", "IPR", "OV", "BC", "LR")
-    assert D.ATTRIBUTE_NAMES["IV"] == "illumination variation"
+    assert len(otb.attributes_table("otb100")) == 100
+    assert otb.ATTRIBUTES == ("IV", "OPR", "SV", "OCC", "DEF", "MB", "FM", "IPR", "OV", "BC", "LR")
+    assert otb.ATTRIBUTE_NAMES["IV"] == "illumination variation"
     with pytest.raises(DatasetError):
-        D.attributes_table("vot")
+        otb.attributes_table("vot")
 
 
 def test_shared_sequences_load(shared_dir):
     root = shared_dir / "data" / "otb" / "sequences"
     if not root.is_dir():
         pytest.skip(f"{root} not found")
-    names = D.otb_names("available", root)
+    names = otb.otb_names("available", root)
     assert "Football1" in names and "Car4" in names
     f1 = D.load_otb_sequence(root, "Football1")
     assert len(f1) == 74
@@ -224,16 +233,42 @@ def test_shared_sequences_load(shared_dir):
 
 def test_target_not_in_otb2013_table_starts_at_its_lowest_image(tmp_path):
     # OTB-100 folders such as BlurCar1 do not start at 0001; BlurCar1 is not an OTB-2013 target
-    assert "BlurCar1" not in D.otb2013_frames()
+    assert "BlurCar1" not in otb.otb2013_frames()
     make_seq(tmp_path, "BlurCar1", 260, {"groundtruth_rect.txt": lines(14, start=247)}, first=247)
     s = D.load_otb_sequence(tmp_path, "BlurCar1")
     assert len(s) == 14
     assert s.frames[0].name == "0247.jpg" and s.frames[-1].name == "0260.jpg"
-    assert s.init_box() == (246.0, 346.0, 20.0, 30.0)
+    assert s.init_box == (246.0, 346.0, 20.0, 30.0)
 
 
-def test_read_frame_uses_io_read_image():
-    from caftrack.io import frames
+def test_sequence_and_open_source_read_the_same_frames(tmp_path):
+    """One frame-source contract: the benchmark's Sequence and caftrack track's open_source give
+    the same frames of an OTB target and the same ground truth; gray images come out of the
+    Sequence as three equal BGR channels and out of open_source as stored."""
+    make_seq(tmp_path, "Tiger1", 354, {"groundtruth_rect.txt": lines(354)}, gray=True)
+    seq = D.load_otb_sequence(tmp_path, "Tiger1")
+    src = open_source(tmp_path / "Tiger1")
+    assert seq.frames == src.files and len(seq) == len(src) == 349
+    np.testing.assert_array_equal(seq.ground_truth, src.ground_truth)
+    assert seq.init_box == src.init_box == (5.0, 105.0, 20.0, 30.0)
+    for a, b in zip(list(seq)[:3], list(src)[:3]):
+        assert b.shape == (6, 8) and a.shape == (6, 8, 3)
+        assert all((a[..., c] == b).all() for c in range(3))
 
-    assert D.IMAGE_SUFFIXES is frames.IMAGE_SUFFIXES and D._natural_key is frames._natural_key
-    assert D.read_image is frames.read_image
+
+def test_target_folders_frame_ranges_and_annotation_folders(tmp_path):
+    assert otb.target_folder("Jogging-2", tmp_path) == ("Jogging", "groundtruth_rect.2.txt")
+    assert otb.target_folder("Car4", tmp_path) == ("Car4", "groundtruth_rect.txt")
+    (tmp_path / "Odd-1").mkdir()  # a folder named like a shared-folder target is its own target
+    assert otb.target_folder("Odd-1", tmp_path) == ("Odd-1", "groundtruth_rect.txt")
+    assert otb.frame_range("David") == (300, 770, 300) and otb.frame_range("Tiger1") == (1, 354, 6)
+    assert otb.frame_range("BlurCar1", first_image=247, n_boxes=14) == (247, 260, 247)
+    seqs = tmp_path / "sequences"
+    seqs.mkdir()
+    assert otb.annotation_folders(seqs) == []
+    (tmp_path / "annotations").mkdir()
+    assert otb.annotation_folders(seqs) == [tmp_path / "annotations"]
+    (seqs / "annotations").mkdir()
+    assert otb.annotation_folders(seqs) == [seqs / "annotations", tmp_path / "annotations"]
+    d = make_seq(tmp_path, "Jogging", 3, {"groundtruth_rect.1.txt": lines(3)})
+    assert otb.target_of_folder(d) == "Jogging-1" and otb.target_of_folder(tmp_path / "Odd-1") is None

@@ -49,7 +49,7 @@ def _recorded() -> dict[str, np.ndarray]:
 def test_caf_boxes_are_unchanged(clip, fusion):
     seq, frames = clip
     want = _recorded()[fusion]
-    got = _boxes(CAFTracker(fusion=fusion, threads=1), frames[: len(want)], seq.init_box())
+    got = _boxes(CAFTracker(fusion=fusion, threads=1), frames[: len(want)], seq.init_box)
     assert got.shape == want.shape
     assert np.abs(got - want).max() < 1e-3  # the fixture has 6 decimals
 
@@ -66,7 +66,7 @@ def test_plus_preset_values_and_names():
 
 def test_plus_tracks_the_clip_and_reports_four_weights(clip):
     seq, frames = clip
-    results = [r for r, _ in CAFTracker(CAFConfig.plus(threads=1)).track(frames, seq.init_box())]
+    results = [r for r, _ in CAFTracker(CAFConfig.plus(threads=1)).track(frames, seq.init_box)]
     boxes = np.array([r.box for r in results])
     assert iou_many(boxes, seq.ground_truth).mean() > 0.85
     for r in results[1:]:
@@ -79,9 +79,9 @@ def test_plus_tracks_the_clip_and_reports_four_weights(clip):
 
 def test_plus_is_deterministic(clip):
     seq, frames = clip
-    a = _boxes(CAFTracker(CAFConfig.plus(seed=2, threads=1)), frames[:15], seq.init_box())
-    b = _boxes(CAFTracker(CAFConfig.plus(seed=2, threads=1)), frames[:15], seq.init_box())
-    c = _boxes(CAFTracker(CAFConfig.plus(seed=3, threads=1)), frames[:15], seq.init_box())
+    a = _boxes(CAFTracker(CAFConfig.plus(seed=2, threads=1)), frames[:15], seq.init_box)
+    b = _boxes(CAFTracker(CAFConfig.plus(seed=2, threads=1)), frames[:15], seq.init_box)
+    c = _boxes(CAFTracker(CAFConfig.plus(seed=3, threads=1)), frames[:15], seq.init_box)
     assert (a == b).all() and not (a == c).all()
 
 
@@ -91,6 +91,6 @@ def test_plus_keeps_a_fast_blurred_target_that_caf_loses(shared_dir):
     # Measured over the 71 frames: caf 0.05 mean IoU (lost by frame 10), caf-plus 0.73.
     seq = load_otb_sequence(shared_dir / "data" / "otb" / "sequences", "Deer")
     frames = [seq.read_frame(i) for i in range(len(seq))]
-    plus = iou_many(_boxes(CAFTracker(CAFConfig.plus(threads=1)), frames, seq.init_box()), seq.ground_truth).mean()
-    caf = iou_many(_boxes(CAFTracker(num_particles=300, threads=1), frames, seq.init_box()), seq.ground_truth).mean()
+    plus = iou_many(_boxes(CAFTracker(CAFConfig.plus(threads=1)), frames, seq.init_box), seq.ground_truth).mean()
+    caf = iou_many(_boxes(CAFTracker(num_particles=300, threads=1), frames, seq.init_box), seq.ground_truth).mean()
     assert plus > 0.5 and plus > caf + 0.3, (plus, caf)

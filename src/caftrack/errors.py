@@ -31,6 +31,12 @@ class DatasetError(CaftrackError):
     """A dataset folder with missing images or sequences."""
 
 
+class FrameRangeError(AnnotationError, DatasetError):
+    """A ground-truth file whose number of boxes does not fit its target's frame range in the
+    benchmark (e.g. 70 lines for Football1's frames 1-74). It is a wrong annotation and an
+    incomplete dataset at once, so an ``except`` of either class catches it."""
+
+
 class ConfigError(CaftrackError, ValueError):
     """A tracker parameter out of its range, or an unknown parameter or tracker variant."""
 

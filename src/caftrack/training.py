@@ -35,9 +35,10 @@ import torch
 from safetensors.torch import load_file
 
 from . import features, training_data
-from .autoencoder import CHANNELS, LAYERS, DeepAutoEncoder
+from .atomic import atomic_write_text
+from .autoencoder import LAYERS, DeepAutoEncoder
+from .channels import CHANNELS, Channel
 from .errors import CaftrackError, OutputError, TrainingError
-from .io.atomic import atomic_write_text
 from .seeds import check_seed
 from .sgd import weight_decay_sgd
 from .weights import save_autoencoders, save_tensors
@@ -61,7 +62,7 @@ class TrainConfig:
     crop_min: float = 0.75  # gap: augmentation crop side, fraction of 32 px
     holdout: int = 1000  # images set aside to measure reconstruction error
     seed: int = 0
-    channels: tuple[str, ...] = CHANNELS
+    channels: tuple[Channel, ...] = CHANNELS
     schedule: str = "layerwise"  # gap: greedy layer-wise (DLT/DeepLearnToolbox SAE) or end-to-end
     #: torch threads per channel. Float sums depend on the thread count, and sigmoid training
     #: at learning rate 1 amplifies a last-bit difference into different weights, so the count
@@ -98,6 +99,7 @@ class TrainConfig:
         for c in self.channels:
             if c not in CHANNELS:
                 raise TrainingError(f"unknown channel {c!r}; choose from {', '.join(CHANNELS)}")
+        object.__setattr__(self, "channels", tuple(Channel(c) for c in self.channels))
         if self.schedule not in SCHEDULES:
             raise TrainingError(f"unknown training schedule {self.schedule!r}; choose {' or '.join(SCHEDULES)}")
 

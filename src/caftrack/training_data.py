@@ -23,8 +23,7 @@ import cv2
 import numpy as np
 
 from .errors import FrameError, TrainingError
-from .io.frames import IMAGE_SUFFIXES
-from .io.images import decode_image
+from .images import IMAGE_SUFFIXES, decode_image
 
 
 def _decode(data: bytes, name: str) -> np.ndarray:
@@ -124,7 +123,7 @@ def load_gray_images(source: str | Path, prefix: str | None = None) -> np.ndarra
 
     ``prefix`` keeps only zip members / relative paths starting with it (e.g. ``"train/"`` for
     CIFAR-10's training split). Images are sorted by name, so the order is reproducible. Every
-    image goes through the readers' one check (:mod:`caftrack.io.images`: an empty or truncated
+    image goes through the readers' one check (:mod:`caftrack.images`: an empty or truncated
     file is refused); a damaged zip member, a ``.npy`` of the wrong dtype, range or shape or
     with NaN, and a collection whose images are all one flat gray level raise
     :class:`~caftrack.errors.TrainingError` naming the problem.

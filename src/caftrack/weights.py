@@ -21,12 +21,11 @@ import json
 from importlib import resources
 from pathlib import Path
 
+from .atomic import atomic_path
+from .channels import CHANNELS
 from .errors import WeightsError
-from .io.atomic import atomic_path
 
 SHIPPED_NAME = "caf-dae.safetensors"
-#: the auto-encoders' channels (= caftrack.autoencoder.CHANNELS)
-CHANNELS = ("gray", "gradient")
 
 
 def shipped_weights_path() -> Path:

@@ -38,7 +38,7 @@ from pathlib import Path
 from typing import Iterable
 
 from ..errors import DatasetError
-from ..io.atomic import atomic_write_text
+from ..atomic import atomic_write_text
 
 FORMATS = ("otb", "got10k", "pysot")
 
@@ -79,8 +79,29 @@ def target_name(stem: str, fmt: str) -> str:
 
 
 def results_file(folder: str | os.PathLike, name: str, fmt: str = "otb") -> Path:
-    """``folder``'s results file of target ``name`` in layout ``fmt``."""
+    """``folder``'s results file of target ``name`` in layout ``fmt`` (the name it is written under)."""
     return Path(folder) / file_name(name, fmt)
+
+
+def find_results_file(folder: str | os.PathLike, name: str, fmt: str = "otb") -> Path | None:
+    """The results file of target ``name`` in ``folder`` (layout ``fmt``), or ``None``.
+
+    The exact name (:func:`results_file`) first, else the one file whose name matches it but for
+    case (published results come as ``Jogging-1.txt`` or ``jogging-1.txt``). The scorer, the
+    report and the HTML page all look results up here, so they agree on what a folder holds.
+    """
+    path = results_file(folder, name, fmt)
+    if path.is_file():
+        return path
+    lower = path.name.lower()
+    try:
+        entries = sorted(path.parent.iterdir())
+    except OSError:
+        return None
+    for p in entries:
+        if p.name.lower() == lower and p.is_file():
+            return p
+    return None
 
 
 def times_file(folder: str | os.PathLike, name: str, fmt: str = "otb") -> Path | None:
@@ -122,8 +143,7 @@ def export_run(
 ) -> ExportSummary:
     """Copy the seed-``seed`` results of ``trackers`` (default: all) of the run folder ``runs``
     into ``out`` in layout ``fmt`` (``got10k`` or ``pysot``, or ``otb`` for a plain copy)."""
-    from .report import run_trackers
-    from .runner import job_dir, list_seeds
+    from .layout import is_results_file, job_dir, list_seeds, run_trackers
 
     check_format(fmt)
     runs, out = Path(runs), Path(out)
@@ -139,7 +159,7 @@ def export_run(
         src = job_dir(runs, t, seed)
         dst = out / _folder_name(t)
         done = []
-        for res in sorted(p for p in src.glob("*.txt") if _is_result(p)):
+        for res in sorted(p for p in src.glob("*.txt") if is_results_file(p)):
             name = res.name[:-4]
             if fmt == "got10k" and name in GOT10K_LEFT_OUT:
                 summary.notes.append(f"{t}/{name} left out: {GOT10K_LEFT_OUT[name]}")
@@ -158,8 +178,3 @@ def export_run(
             summary.notes.append(f"{t}: no results to export")
         summary.files[t] = done
     return summary
-
-
-def _is_result(p: Path) -> bool:
-    """``<Seq>.txt`` whose target name itself has dots is a result; ``.times.txt`` is not."""
-    return not p.name.endswith((".times.txt", ".error.txt")) and not p.name.startswith(".")

@@ -27,10 +27,14 @@ from typing import Sequence as Seq
 
 import numpy as np
 
+from ..atomic import atomic_write_text
 from ..errors import CaftrackError
-from ..io.atomic import atomic_write_text
-from .datasets import ATTRIBUTE_NAMES, ATTRIBUTES
-from .report import ROWS, NDIGITS, Report, _seed_stats, rank_scores
+from ..io.otb import ATTRIBUTE_NAMES, ATTRIBUTES
+from .datasets import Sequence, load_otb_sequence
+from .formats import find_results_file
+from .layout import JobFiles, data_folders, read_manifest
+from .report import NDIGITS, ROWS, ColumnKind, Report, _seed_stats, rank_scores
+from .scoring import Metric
 
 THUMB_WIDTH = 320
 
@@ -89,7 +93,7 @@ def _score_cells(vals: Seq[float], ndigits: int = NDIGITS) -> list[str]:
     return out
 
 
-def _table(report: Report, metric: str) -> str:
+def _table(report: Report, metric: Metric) -> str:
     head = "".join(f"<th>{_e(c.name)}</th>" for c in report.columns)
     rows = []
     for row, n, vals in report.table(metric):
@@ -102,12 +106,12 @@ def _table(report: Report, metric: str) -> str:
 def _speed_table(report: Report) -> str:
     rows = []
     for c in report.columns:
-        if c.source != "run":
+        if c.kind is not ColumnKind.RUN:
             continue  # published results carry no timings and no seeds
         fps = "-" if math.isnan(c.fps) else f"{c.fps:.1f}"
         if c.seed_scores:
-            am, asd, k = _seed_stats(c, "auc")
-            pm, psd, _ = _seed_stats(c, "precision")
+            am, asd, k = _seed_stats(c, Metric.AUC)
+            pm, psd, _ = _seed_stats(c, Metric.PRECISION)
             cells = [fps, str(k), f"{am:.3f}", f"{asd:.3f}" if k > 1 else "-", f"{pm:.3f}", f"{psd:.3f}" if k > 1 else "-"]
         else:
             cells = [fps, "-", "-", "-", "-", "-"]
@@ -126,15 +130,11 @@ def _plot_figure(out: Path, fname: str, caption: str) -> str:
 # ----------------------------------------------------------------------------- sequences
 
 
-def _load_sequences(names, runs, root, annotations) -> dict:
+def _load_sequences(names, runs, root, annotations) -> dict[str, Sequence]:
     """``name -> Sequence`` for the names whose frames can be found (thumbnails); others left out."""
-    from .datasets import load_otb_sequence
-    from .runner import read_manifest
-
     manifest = read_manifest(runs) if runs is not None else {}
-    root = Path(root) if root else (Path(manifest["root"]) if manifest.get("root") else None)
-    ann = annotations or manifest.get("annotations")
-    out = {}
+    root, ann = data_folders(manifest, root, annotations)
+    out: dict[str, Sequence] = {}
     if root is None or not root.is_dir():
         return out
     for n in names:
@@ -143,14 +143,6 @@ def _load_sequences(names, runs, root, annotations) -> dict:
         except CaftrackError:
             continue
     return out
-
-
-def _column_results(col, runs, name: str) -> Path | None:
-    from .runner import results_path
-
-    if col.source == "run":
-        return results_path(Path(runs), col.name, name, 0) if runs is not None else None
-    return Path(col.source) / col.name.split(" (")[0] / f"{name}.txt"
 
 
 def _thumbnail(image: np.ndarray, boxes, out: Path) -> None:
@@ -194,8 +186,8 @@ def _sequence_section(report: Report, out: Path, runs, root, annotations, colors
                 _thumbnail(seq.read_frame(0), [(gt_first, (255, 255, 255), 2)], out / f1)
                 finals = []
                 for c, rgb in zip(report.columns, colors):
-                    p = _column_results(c, runs, n)
-                    if p is not None and p.is_file():
+                    p = find_results_file(c.folder, n)
+                    if p is not None:
                         b = read_boxes(p)
                         finals.append((b[-1] if len(b) else None, rgb, 1))
                 fl = f"thumbs/{n}_last.jpg"
@@ -228,17 +220,16 @@ def _fusion_section(report: Report, out: Path, runs, fusion_seqs) -> str:
     from ..io.fusion_plot import plot_fusion_weights
     from ..io.track_log import read_track_log
     from ..registry import is_caf
-    from .runner import frames_log_path
 
     if runs is None:
         return '<p class="meta">No run folder: no per-frame logs.</p>'
     seqs = list(fusion_seqs) if fusion_seqs else list(report.sequences)
     figs = []
     for c in report.columns:
-        if c.source != "run" or not is_caf(c.name):
+        if c.kind is not ColumnKind.RUN or not is_caf(c.name):
             continue
         for s in seqs:
-            p = frames_log_path(Path(runs), c.name, s, 0)
+            p = JobFiles.of(runs, c.name, s, 0).log
             if not p.is_file():
                 continue
             rows = read_track_log(p)
@@ -298,8 +289,8 @@ def write_html(
     )
     parts.append("<h2>Success and precision (Figs. 4-5)</h2>")
     parts.append(f'<div class="plots">{overall}</div>' if overall else '<p class="meta">Plots not drawn (--no-plots).</p>')
-    parts += ["<h2>Table 1. Precision (at 20 px)</h2>", _table(report, "precision")]
-    parts += ["<h2>Table 2. Success rate (AUC)</h2>", _table(report, "auc")]
+    parts += ["<h2>Table 1. Precision (at 20 px)</h2>", _table(report, Metric.PRECISION)]
+    parts += ["<h2>Table 2. Success rate (AUC)</h2>", _table(report, Metric.AUC)]
     parts += ["<h2>Speed and seeds</h2>", _speed_table(report)]
 
     pairs = []

@@ -25,9 +25,13 @@ from typing import Any
 
 import numpy as np
 
+from ..atomic import atomic_write_text
 from ..errors import CaftrackError
+from ..io.results import read_boxes
+from ..io.track_log import read_track_log
+from .datasets import Sequence
+from .layout import JobFiles
 
-RECORD_SUFFIX = ".job.json"
 #: the reason :func:`job_state` gives for a job that has no results at all
 NOT_RUN = "not run yet"
 
@@ -72,7 +76,7 @@ def tracker_fingerprint(name: str) -> dict[str, Any]:
     return {"name": spec.name, "family": spec.family, "opencv": cv2.__version__}
 
 
-def sequence_fingerprint(seq) -> dict[str, Any]:
+def sequence_fingerprint(seq: Sequence) -> dict[str, Any]:
     """Name, frame range and content digests of a :class:`~caftrack.bench.datasets.Sequence`."""
     files = []
     for f in seq.frames:
@@ -128,8 +132,6 @@ def _short(v: Any) -> str:
 
 def write_record(path: Path, fingerprint: dict, files: dict[str, str], extra: dict | None = None) -> None:
     """Write a job record: the fingerprint and ``{file name: sha256}`` of the job's files."""
-    from ..io.atomic import atomic_write_text
-
     record = {"fingerprint": fingerprint, "files": files, **(extra or {})}
     atomic_write_text(path, json.dumps(record, indent=1, sort_keys=True) + "\n", mkdir=True)
 
@@ -141,18 +143,12 @@ def _count_values(path: Path) -> int:
     return len(vals)
 
 
-def job_state(folder: Path, seq_name: str, n_frames: int, fingerprint: dict, wants_log: bool) -> str | None:
-    """``None`` when the job whose files are ``folder/<seq_name>.*`` is done (module docstring);
-    otherwise the reason, one line, e.g. ``"results file has 10 boxes for 15 frames"``."""
-    from ..io.results import read_boxes
-    from ..io.track_log import read_track_log
-
-    results = folder / f"{seq_name}.txt"
-    times = folder / f"{seq_name}.times.txt"
-    log = folder / f"{seq_name}.frames.csv"
-    record_path = folder / f"{seq_name}{RECORD_SUFFIX}"
+def job_state(files: JobFiles, n_frames: int, fingerprint: dict, wants_log: bool) -> str | None:
+    """``None`` when the job whose files are ``files`` is done (module docstring); otherwise the
+    reason, one line, e.g. ``"results file has 10 boxes for 15 frames"``."""
+    results, times, log, record_path = files.results, files.times, files.log, files.record
     if not results.is_file():
-        if (folder / f"{seq_name}.error.txt").is_file():
+        if files.error.is_file():
             return "failed last time"
         return NOT_RUN
     if not record_path.is_file():
@@ -189,6 +185,6 @@ def job_state(folder: Path, seq_name: str, n_frames: int, fingerprint: dict, wan
         if n != n_frames:
             return f"per-frame log has {n} rows for {n_frames} frames"
     for name, digest in digests.items():
-        if file_sha256(folder / name) != digest:
+        if file_sha256(files.folder / name) != digest:
             return f"{name} changed after the job wrote it (checksum)"
     return None

@@ -16,7 +16,7 @@ from typing import Mapping
 
 import numpy as np
 
-from ..io.atomic import atomic_path
+from ..atomic import atomic_path
 from .scoring import PRECISION_THRESHOLDS, SUCCESS_THRESHOLDS
 
 _STYLES = [("-", None), ("--", None), ("-.", None), (":", None)]

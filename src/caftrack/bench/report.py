@@ -27,23 +27,20 @@ import io
 import math
 import os
 from dataclasses import dataclass, field
+from enum import Enum
 from pathlib import Path
-from typing import Iterable, Mapping, Sequence as Seq
+from typing import Iterable
+from typing import Sequence as Seq
 
 import numpy as np
 
-from ..errors import AnnotationError, CaftrackError, DatasetError
-from ..io.atomic import atomic_write_text
-from .datasets import ATTRIBUTE_NAMES, ATTRIBUTES
-from .runner import (
-    frames_log_path,
-    job_dir,
-    list_seeds,
-    read_manifest,
-    results_path,
-    times_path,
-)
-from .scoring import TrackerScore, score_sequence
+from ..atomic import atomic_write_text
+from ..errors import CaftrackError, DatasetError
+from ..io import otb
+from ..io.otb import ATTRIBUTES
+from .formats import find_results_file
+from .layout import JobFiles, data_folders, job_dir, list_seeds, read_manifest, result_names, run_trackers
+from .scoring import Metric, TrackerScore, score_folder
 
 ROWS = ("Overall",) + ATTRIBUTES
 NDIGITS = 3
@@ -81,19 +78,32 @@ def format_row(scores: Seq[float], markdown: bool = True, ndigits: int = NDIGITS
 # ----------------------------------------------------------------------------- data
 
 
+class ColumnKind(str, Enum):
+    """Where a report column's results come from."""
+
+    RUN = "run"  # a tracker of the run folder (with times, seeds, per-frame logs)
+    PUBLISHED = "published"  # a tracker folder of a --published folder (results only)
+
+
 @dataclass
 class Column:
-    """One tracker column: its scores (seed 0 / published), per-seed scores, speed."""
+    """One tracker column: its scores (seed 0 / published), per-seed scores, speed.
+
+    ``folder`` holds its (seed-0) results files; ``kind`` says whether it is a tracker of the
+    run (which has times, seeds and, for CAF, per-frame logs) or published results.
+    """
 
     name: str
-    source: str  # "run" or the published folder
+    kind: ColumnKind
+    folder: Path
     score: TrackerScore
     seed_scores: dict[int, TrackerScore] = field(default_factory=dict)
     fps: float = float("nan")
 
-    def value(self, metric: str, row: str) -> tuple[float, int]:
+    def value(self, metric: Metric | str, row: str) -> tuple[float, int]:
+        """``(score, n_sequences)`` of ``metric`` on ``row`` (``"Overall"`` or an attribute code)."""
         c = self.score.overall() if row == "Overall" else self.score.attribute(row)
-        return (c.auc if metric == "auc" else c.precision20), c.n_sequences
+        return c.score(metric), c.n_sequences
 
 
 @dataclass
@@ -109,8 +119,9 @@ class Report:
             n[a] = sum(a in self.attributes.get(s, ()) for s in self.sequences)
         return n
 
-    def table(self, metric: str) -> list[tuple[str, int, list[float]]]:
+    def table(self, metric: Metric | str) -> list[tuple[str, int, list[float]]]:
         """``[(row, n_sequences, [score per column])]``; NaN where the row has no sequence."""
+        metric = Metric.of(metric)
         out = []
         counts = self.counts()
         for row in ROWS:
@@ -119,62 +130,36 @@ class Report:
         return out
 
 
-def _ground_truth(names, manifest, root, annotations):
-    """``name -> (n, 4)`` 0-based ground truth of the OPE frames, from ``root`` or ``annotations``."""
-    from .datasets import load_otb_sequence
-    from .scoring import _toolkit_ground_truth
-
+def ground_truth(names: Iterable[str], root: Path | None, annotations: Path | None) -> dict[str, np.ndarray]:
+    """``name -> (n, 4)`` 0-based ground truth of the OPE frames: from the sequence folder under
+    ``root`` (:func:`caftrack.io.otb.load_target`, with its annotations fallback), else from the
+    toolkit ``annotations`` folder (:func:`caftrack.io.otb.annotation_ground_truth`)."""
     gts = {}
-    root = Path(root) if root else (Path(manifest["root"]) if manifest.get("root") else None)
-    ann = Path(annotations) if annotations else (Path(manifest["annotations"]) if manifest.get("annotations") else None)
     for n in names:
-        err = None
+        err: CaftrackError | None = None
         if root is not None and root.is_dir():
             try:
-                gts[n] = load_otb_sequence(root, n, attributes=None, annotations=ann).ground_truth
+                gts[n] = otb.load_target(root, n, annotations)[1]
                 continue
             except CaftrackError as exc:
                 err = exc
-        if ann is not None and (ann / f"{n}.txt").is_file():
-            gts[n] = _toolkit_ground_truth(ann, n)
+        if annotations is not None and (annotations / f"{n}.txt").is_file():
+            gts[n] = otb.annotation_ground_truth(annotations, n)
             continue
         raise DatasetError(f"no ground truth for sequence {n}: {err or 'pass --root or --annotations'}")
     return gts
 
 
-def _score(tracker: str, folder: Path, gts, attrs, seed: int | None = None) -> TrackerScore:
-    from ..io.results import read_boxes
-
-    scores = {}
-    for n, gt in gts.items():
-        path = folder / f"{n}.txt"
-        try:
-            scores[n] = score_sequence(n, read_boxes(path), gt)
-        except CaftrackError as exc:  # name the tracker, seed folder and file, not only the sequence
-            text = str(exc)
-            who = f"tracker {tracker}" + (f", seed {seed}" if seed is not None else "")
-            raise AnnotationError(f"{who}: {text if str(path) in text else f'{path}: {text}'}") from None
-    return TrackerScore(tracker, scores, {n: attrs.get(n, frozenset()) for n in gts})
-
-
 def _fps(runs: Path, tracker: str, names) -> float:
     vals = []
     for n in names:
-        p = times_path(runs, tracker, n, 0)
+        p = JobFiles.of(runs, tracker, n, 0).times
         if not p.is_file():
             continue
         secs = [float(x) for x in p.read_text().split()]
         if secs and sum(secs) > 0:
             vals.append(len(secs) / sum(secs))
     return float(np.mean(vals)) if vals else float("nan")
-
-
-def run_trackers(runs: Path) -> list[str]:
-    """Tracker folders of ``runs`` (those holding seed-0 results), manifest order first."""
-    manifest = read_manifest(runs)
-    found = [d.name for d in sorted(Path(runs).iterdir()) if d.is_dir() and 0 in list_seeds(runs, d.name)]
-    order = [t for t in manifest.get("trackers", []) if t in found]
-    return order + [t for t in found if t not in order]
 
 
 def build_report(
@@ -194,29 +179,26 @@ def build_report(
         raise DatasetError(f"no tracker results in {runs}")
     notes = []
     seq_meta = manifest.get("sequences", {})
-    names = list(seq_meta) or sorted(
-        {p.name[:-4] for p in (runs / trackers[0]).glob("*.txt") if p.name.count(".") == 1}
-    )
-    covered = [n for n in names if all(results_path(runs, t, n, 0).is_file() for t in trackers)]
+    names = list(seq_meta) or result_names(job_dir(runs, trackers[0], 0))
+    covered = [n for n in names if all(find_results_file(job_dir(runs, t, 0), n) for t in trackers)]
     dropped = [n for n in names if n not in covered]
     if dropped:
         notes.append(f"left out (not finished by every tracker): {', '.join(dropped)}")
     if not covered:
         raise DatasetError(f"no sequence in {runs} has results from every tracker")
-    attrs = {n: frozenset(seq_meta.get(n, {}).get("attributes", ())) for n in covered}
-    if not seq_meta:
-        from .datasets import attributes_table
-
-        table = attributes_table("otb2013")
-        attrs = {n: table.get(n, frozenset()) for n in covered}
+    if seq_meta:
+        attrs = {n: frozenset(seq_meta.get(n, {}).get("attributes", ())) for n in covered}
+    else:
+        attrs = otb.attribute_flags("otb2013", covered)
         notes.append("no manifest.json: OTB-2013 attribute flags used")
-    gts = _ground_truth(covered, manifest, root, annotations)
+    gts = ground_truth(covered, *data_folders(manifest, root, annotations))
     columns = []
     for t in trackers:
-        col = Column(t, "run", _score(t, job_dir(runs, t, 0), gts, attrs, 0), fps=_fps(runs, t, covered))
+        folder = job_dir(runs, t, 0)
+        col = Column(t, ColumnKind.RUN, folder, score_folder(folder, gts, attrs, t, seed=0), fps=_fps(runs, t, covered))
         for k in list_seeds(runs, t):
-            if all(results_path(runs, t, n, k).is_file() for n in covered):
-                col.seed_scores[k] = col.score if k == 0 else _score(t, job_dir(runs, t, k), gts, attrs, k)
+            if all(find_results_file(job_dir(runs, t, k), n) for n in covered):
+                col.seed_scores[k] = col.score if k == 0 else score_folder(job_dir(runs, t, k), gts, attrs, t, seed=k)
         columns.append(col)
     taken = set(trackers)
     for pub in published:
@@ -224,13 +206,13 @@ def build_report(
         if not pub.is_dir():
             raise DatasetError(f"published results folder {pub} not found")
         for d in sorted(p for p in pub.iterdir() if p.is_dir()):
-            missing = [n for n in covered if not (d / f"{n}.txt").is_file()]
+            missing = [n for n in covered if find_results_file(d, n) is None]
             if missing:
                 notes.append(f"published {d.name} left out: no results for {', '.join(missing[:5])}")
                 continue
             name = d.name if d.name not in taken else f"{d.name} ({pub.name})"
             taken.add(name)
-            columns.append(Column(name, str(pub), _score(name, d, gts, attrs)))
+            columns.append(Column(name, ColumnKind.PUBLISHED, d, score_folder(d, gts, attrs, name)))
     return Report(columns, covered, attrs, notes)
 
 
@@ -243,7 +225,7 @@ def _md_table(header: list[str], rows: list[list[str]]) -> str:
     return "\n".join(lines)
 
 
-def table_markdown(report: Report, metric: str) -> str:
+def table_markdown(report: Report, metric: Metric | str) -> str:
     header = [""] + [c.name for c in report.columns]
     rows = []
     for row, n, vals in report.table(metric):
@@ -252,7 +234,7 @@ def table_markdown(report: Report, metric: str) -> str:
     return _md_table(header, rows)
 
 
-def table_csv(report: Report, metric: str) -> str:
+def table_csv(report: Report, metric: Metric | str) -> str:
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(["row", "n_sequences"] + [x for c in report.columns for x in (c.name, f"{c.name} rank")])
@@ -276,10 +258,8 @@ def per_sequence_rows(report: Report) -> list[list[str]]:
     return rows
 
 
-def _seed_stats(col: Column, metric: str) -> tuple[float, float, int]:
-    vals = [
-        (ts.overall().auc if metric == "auc" else ts.overall().precision20) for ts in col.seed_scores.values()
-    ]
+def _seed_stats(col: Column, metric: Metric | str) -> tuple[float, float, int]:
+    vals = [ts.overall().score(metric) for ts in col.seed_scores.values()]
     return float(np.mean(vals)), float(np.std(vals, ddof=1)) if len(vals) > 1 else 0.0, len(vals)
 
 
@@ -304,10 +284,10 @@ def write_report(
         md.append(f"- note: {note}")
     if report.notes:
         md.append("")
-    md += ["## Table 1. Precision (at 20 px)", "", table_markdown(report, "precision"), ""]
-    md += ["## Table 2. Success rate (AUC)", "", table_markdown(report, "auc"), ""]
-    atomic_write_text(out / "table1_precision.csv", table_csv(report, "precision"), mkdir=True)
-    atomic_write_text(out / "table2_success.csv", table_csv(report, "auc"), mkdir=True)
+    md += ["## Table 1. Precision (at 20 px)", "", table_markdown(report, Metric.PRECISION), ""]
+    md += ["## Table 2. Success rate (AUC)", "", table_markdown(report, Metric.AUC), ""]
+    atomic_write_text(out / "table1_precision.csv", table_csv(report, Metric.PRECISION), mkdir=True)
+    atomic_write_text(out / "table2_success.csv", table_csv(report, Metric.AUC), mkdir=True)
 
     # speed and seeds
     md += ["## Speed and seeds", ""]
@@ -316,8 +296,8 @@ def write_report(
     for c in report.columns:
         fps = "-" if math.isnan(c.fps) else f"{c.fps:.1f}"
         if c.seed_scores:
-            am, asd, k = _seed_stats(c, "auc")
-            pm, psd, _ = _seed_stats(c, "precision")
+            am, asd, k = _seed_stats(c, Metric.AUC)
+            pm, psd, _ = _seed_stats(c, Metric.PRECISION)
             r = [c.name, fps, str(k), f"{am:.3f}", f"{asd:.3f}" if k > 1 else "-", f"{pm:.3f}", f"{psd:.3f}" if k > 1 else "-"]
         else:
             r = [c.name, fps, "-", "-", "-", "-", "-"]
@@ -365,10 +345,10 @@ def write_report(
         md += ["## Fusion weights (Fig. 7 style)", ""]
         made = 0
         for c in report.columns:
-            if c.source != "run" or runs is None or not is_caf(c.name):
+            if c.kind is not ColumnKind.RUN or runs is None or not is_caf(c.name):
                 continue
             for s in fusion_seqs:
-                p = frames_log_path(Path(runs), c.name, s, 0)
+                p = JobFiles.of(runs, c.name, s, 0).log
                 if not p.is_file():
                     md.append(f"- {c.name} {s}: no per-frame log")
                     continue

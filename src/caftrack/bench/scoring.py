@@ -20,15 +20,35 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass
+from enum import Enum
 from pathlib import Path
 from typing import Iterable, Mapping
 
 import numpy as np
 
 from ..boxes import centers, iou_many, valid_ground_truth
-from ..errors import AnnotationError, DatasetError
+from ..errors import AnnotationError, CaftrackError, DatasetError
+from ..io import otb
+from ..io.otb import ATTRIBUTES
 from ..io.results import read_boxes
-from .datasets import ATTRIBUTES, Sequence, attributes_table, otb2013_frames, otb_names
+from .datasets import Sequence
+from .formats import check_format, file_name, find_results_file
+
+
+class Metric(str, Enum):
+    """The two OPE scores: ``AUC`` (area under the success plot, Table 2) and ``PRECISION``
+    (precision at 20 px, Table 1). A ``str`` enum: ``Metric("auc") is Metric.AUC``."""
+
+    AUC = "auc"
+    PRECISION = "precision"
+
+    @classmethod
+    def of(cls, value: "str | Metric") -> "Metric":
+        """``value`` as a :class:`Metric`; anything else raises :class:`~caftrack.errors.CaftrackError`."""
+        try:
+            return cls(value)
+        except ValueError:
+            raise CaftrackError(f"unknown metric {value!r}; valid: {', '.join(m.value for m in cls)}") from None
 
 
 def _matlab_colon(a: float, d: float, b: float) -> np.ndarray:
@@ -54,7 +74,6 @@ PRECISION_THRESHOLDS.setflags(write=False)
 PRECISION_AT = 20
 
 
-
 @dataclass(frozen=True, eq=False)
 class SequenceScore:
     """Per-sequence OPE scores: the two curves and the per-frame IoU / centre error."""
@@ -75,6 +94,10 @@ class SequenceScore:
         """Precision at 20 pixels."""
         return float(self.precision[PRECISION_AT])
 
+    def score(self, metric: Metric | str) -> float:
+        """:attr:`auc` or :attr:`precision20`."""
+        return self.auc if Metric.of(metric) is Metric.AUC else self.precision20
+
 
 @dataclass(frozen=True, eq=False)
 class Curves:
@@ -85,6 +108,10 @@ class Curves:
     auc: float
     precision20: float
     n_sequences: int
+
+    def score(self, metric: Metric | str) -> float:
+        """:attr:`auc` or :attr:`precision20`."""
+        return self.auc if Metric.of(metric) is Metric.AUC else self.precision20
 
 
 def _repair(results: np.ndarray, gt: np.ndarray) -> np.ndarray:
@@ -159,42 +186,41 @@ class TrackerScore:
         return {a: sum(a in self.attributes.get(n, ()) for n in self.sequences) for a in ATTRIBUTES}
 
 
-def _attribute_lookup(attributes, names: Iterable[str], sequences: Mapping[str, Sequence] | None):
-    if attributes is None:
-        return {n: (sequences[n].attributes if sequences else frozenset()) for n in names}
-    if isinstance(attributes, Mapping):
-        return {n: frozenset(attributes.get(n, ())) for n in names}
-    table = attributes_table(attributes)
-    return {n: table.get(n, frozenset()) for n in names}
+def _attribute_lookup(attributes: otb.AttributeSpec, names: Iterable[str],
+                      sequences: Mapping[str, Sequence] | None) -> dict[str, frozenset[str]]:
+    """Flags per name: from ``attributes`` (:func:`caftrack.io.otb.attribute_flags`), or with
+    ``None`` the sequences' own flags (none without sequences)."""
+    if attributes is None and sequences:
+        return {n: sequences[n].attributes for n in names}
+    return otb.attribute_flags(attributes, names)
 
 
-def _find_results_file(results_dir: Path, tracker: str, name: str, fmt: str = "otb") -> Path:
-    from .formats import file_name
-
-    path = results_dir / file_name(name, fmt)
-    if path.is_file():
-        return path
-    lower = path.name.lower()
-    for p in results_dir.iterdir():
-        if p.name.lower() == lower and p.is_file():
-            return p
-    raise DatasetError(f"tracker {tracker}: no results for sequence {name} ({path} not found)")
-
-
-def _toolkit_ground_truth(annotations: Path, name: str) -> np.ndarray:
-    """A toolkit ``anno/<name>.txt`` (full length), sliced to the OPE frames (Tiger1: from 6)."""
-    path = annotations / f"{name}.txt"
-    if not path.is_file():
-        raise DatasetError(f"sequence {name}: annotation {path} not found")
-    gt = read_boxes(path)
-    if name in otb2013_frames():
-        start, end, ope = otb2013_frames()[name]
-        if len(gt) != end - start + 1:
-            raise AnnotationError(
-                f"sequence {name}: {path} has {len(gt)} boxes, expected {end - start + 1} (frames {start}-{end})"
-            )
-        gt = gt[ope - start:]
-    return gt
+def score_folder(
+    folder: str | os.PathLike,
+    ground_truth: Mapping[str, np.ndarray],
+    attributes: Mapping[str, frozenset[str]],
+    tracker: str,
+    fmt: str = "otb",
+    seed: int | None = None,
+) -> TrackerScore:
+    """Score the results files in ``folder`` (:func:`caftrack.bench.formats.find_results_file`:
+    layout ``fmt``, names matched case-insensitively) against ``ground_truth`` (name -> OPE
+    boxes). Every error names the tracker (and ``seed``), the file and the sequence: a missing
+    file is a :class:`DatasetError`, a malformed or wrong-length one an :class:`AnnotationError`.
+    """
+    folder = Path(folder)
+    who = f"tracker {tracker}" + (f", seed {seed}" if seed is not None else "")
+    scores = {}
+    for name, gt in ground_truth.items():
+        path = find_results_file(folder, name, fmt)
+        if path is None:
+            raise DatasetError(f"{who}: no results for sequence {name} ({folder / file_name(name, fmt)} not found)")
+        try:
+            scores[name] = score_sequence(name, read_boxes(path), gt)
+        except CaftrackError as exc:
+            text = str(exc)
+            raise AnnotationError(f"{who}: {text if str(path) in text else f'{path}: {text}'}") from None
+    return TrackerScore(tracker, scores, {n: frozenset(attributes.get(n, ())) for n in ground_truth})
 
 
 def score_results_dir(
@@ -211,52 +237,38 @@ def score_results_dir(
     ``pysot``), which decides the file name of each target (got10k says ``Jogging.1``).
 
     ``annotations`` is a folder of toolkit ``<Seq>.txt`` ground truth (full length; Tiger1 is
-    sliced to its OPE frames 6-354) scored over ``subset`` (see :func:`otb_names`;
+    sliced to its OPE frames 6-354) scored over ``subset`` (see :func:`caftrack.io.otb.otb_names`;
     ``"available"`` = the OTB targets having both an annotation and a results file), or a list
     of :class:`Sequence` objects, which are all scored and ``subset`` is ignored. ``attributes``
     names the flag table (``"otb2013"``/``"otb100"``), or is a mapping, or ``None`` to use the
     sequences' own flags. A missing results file raises :class:`DatasetError`.
     """
-    from .formats import check_format, file_name
-
     check_format(fmt)
     results_dir = Path(results_dir)
     tracker = tracker or results_dir.name
     if not results_dir.is_dir():
         raise DatasetError(f"tracker {tracker}: results folder {results_dir} not found")
+    seqs: dict[str, Sequence] | None = None
     if isinstance(annotations, (str, os.PathLike)):
         ann_dir = Path(annotations)
         if not ann_dir.is_dir():
             raise DatasetError(f"annotations folder {ann_dir} not found")
         if isinstance(subset, str) and subset.strip() == "available":
-            pool = dict.fromkeys(otb_names("otb2013") + otb_names("otb100"))
             names = [
-                n for n in pool
-                if (ann_dir / f"{n}.txt").is_file() and (results_dir / file_name(n, fmt)).is_file()
+                n for n in otb.known_targets()
+                if (ann_dir / f"{n}.txt").is_file() and find_results_file(results_dir, n, fmt) is not None
             ]
             if not names:
                 raise DatasetError(f"tracker {tracker}: no OTB results in {results_dir} with annotations in {ann_dir}")
         else:
-            names = otb_names(subset)
-        gts = {n: _toolkit_ground_truth(ann_dir, n) for n in names}
-        seqs = None
+            names = otb.otb_names(subset)
+        gts = {n: otb.annotation_ground_truth(ann_dir, n) for n in names}
     else:
         seqs = {s.name: s for s in annotations}
         if not seqs:
             raise DatasetError("no sequences to score")
         gts = {n: s.ground_truth for n, s in seqs.items()}
-    scores = {}
-    for name, gt in gts.items():
-        path = _find_results_file(results_dir, tracker, name, fmt)
-        try:
-            boxes = read_boxes(path)
-        except AnnotationError as exc:
-            raise AnnotationError(f"tracker {tracker}: {exc}") from None
-        try:
-            scores[name] = score_sequence(name, boxes, gt)
-        except AnnotationError as exc:
-            raise AnnotationError(f"tracker {tracker}: {exc} ({path})") from None
-    return TrackerScore(tracker, scores, _attribute_lookup(attributes, gts, seqs))
+    return score_folder(results_dir, gts, _attribute_lookup(attributes, gts, seqs), tracker, fmt)
 
 
 def score_tracker_boxes(

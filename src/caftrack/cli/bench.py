@@ -29,7 +29,8 @@ from ..errors import CaftrackError
 def bench(root, subset, trackers, runs, seeds, workers, executor, scheduler, attributes, annotations, no_progress):
     """Run TRACKERS on the SUBSET of ROOT into OUT; rerunning resumes (finished jobs are skipped)."""
     from ..bench.datasets import load_otb
-    from ..bench.runner import resolve_attributes, run_benchmark
+    from ..bench.runner import run_benchmark
+    from ..io.otb import available_targets, resolve_attributes
     from ..registry import check_names, split_top_level
 
     names = check_names(split_top_level(trackers))
@@ -39,8 +40,6 @@ def bench(root, subset, trackers, runs, seeds, workers, executor, scheduler, att
         raise CaftrackError("--scheduler needs --executor dask")
     attrs = resolve_attributes(attributes)
     if subset.strip() == "available":
-        from ..bench.datasets import available_targets
-
         found, skipped = available_targets(root)
         if skipped and found:
             click.echo(f"--subset available: {len(found)} sequence(s); skipped {len(skipped)} folder(s) of {root}: "

@@ -13,16 +13,18 @@ from pathlib import Path
 import click
 
 from ..errors import DatasetError
+from ..io.otb import ATTRIBUTE_NAMES, ATTRIBUTES, annotation_folders
 
 
 def _default_annotations(results_dir: Path) -> Path:
-    """``RESULTS_DIR/../annotations``, or ``RESULTS_DIR/../../annotations`` (``results/<Tracker>``)."""
-    for cand in (results_dir.parent / "annotations", results_dir.parent.parent / "annotations"):
-        if cand.is_dir():
-            return cand
-    raise DatasetError(
-        f"no annotations folder next to {results_dir} (looked for ../annotations); pass --annotations DIR"
-    )
+    """``RESULTS_DIR/../annotations``, or ``RESULTS_DIR/../../annotations`` (``results/<Tracker>``):
+    :func:`caftrack.io.otb.annotation_folders` of the results' parent."""
+    found = annotation_folders(results_dir.parent)
+    if not found:
+        raise DatasetError(
+            f"no annotations folder next to {results_dir} (looked for ../annotations); pass --annotations DIR"
+        )
+    return found[0]
 
 
 def _num(v: float):
@@ -30,8 +32,6 @@ def _num(v: float):
 
 
 def _as_json(ts, subset: str) -> dict:
-    from ..bench.datasets import ATTRIBUTE_NAMES, ATTRIBUTES
-
     o = ts.overall()
     out = {
         "tracker": ts.tracker,
@@ -61,8 +61,6 @@ def _as_json(ts, subset: str) -> dict:
 
 
 def _table(ts) -> str:
-    from ..bench.datasets import ATTRIBUTE_NAMES, ATTRIBUTES
-
     o = ts.overall()
     lines = [
         f"{ts.tracker}: OPE on {o.n_sequences} sequences",

@@ -120,10 +120,10 @@ class Got10kOTBDataset:
     @classmethod
     def from_annotations(cls, annotations: str | os.PathLike, names: Iterable[str]) -> "Got10kOTBDataset":
         from ..boxes import to_otb
-        from ..bench.scoring import _toolkit_ground_truth
+        from ..io.otb import annotation_ground_truth
 
         names = list(names)
-        annos = [np.array([to_otb(b) for b in _toolkit_ground_truth(Path(annotations), n)]) for n in names]
+        annos = [np.array([to_otb(b) for b in annotation_ground_truth(annotations, n)]) for n in names]
         return cls(names, annos)
 
     def __len__(self) -> int:

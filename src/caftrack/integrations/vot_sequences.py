@@ -23,7 +23,7 @@ import cv2
 import numpy as np
 
 from ..errors import DatasetError
-from ..io.atomic import atomic_write_text
+from ..atomic import atomic_write_text
 
 
 def _fmt(v: float) -> str:

@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import contextlib
 import os
-import re
 import sys
 from pathlib import Path
 from typing import Iterator
@@ -27,20 +26,14 @@ from typing import Iterator
 import cv2
 import numpy as np
 
-from ..boxes import Box
+from ..boxes import Box, as_box
 from ..errors import AnnotationError, FrameError
-from .images import read_image_file
+from ..images import image_files, read_image_file
+from . import otb
 from .results import read_boxes
 
-#: image file suffixes a folder source picks up (case-insensitive)
-IMAGE_SUFFIXES = (".jpg", ".jpeg", ".png", ".bmp")
 #: frames per second assumed for image folders
 DEFAULT_FPS = 30.0
-
-
-def _natural_key(name: str) -> list:
-    """Sort key: ``img2.jpg`` before ``img10.jpg``."""
-    return [int(t) if t.isdigit() else t.lower() for t in re.split(r"(\d+)", name)]
 
 
 def _shape_text(shape: tuple[int, ...]) -> str:
@@ -53,7 +46,7 @@ def read_image(path: str | Path) -> np.ndarray:
     """Read one image as stored: ``uint8`` gray ``(H, W)`` or BGR ``(H, W, 3)``.
 
     An alpha channel is dropped (BGRA -> BGR) and 16-bit images are scaled to 8 bits.
-    A missing, empty, truncated (:func:`caftrack.io.images.check_image_bytes`) or undecodable
+    A missing, empty, truncated (:func:`caftrack.images.check_image_bytes`) or undecodable
     file raises :class:`FrameError` naming the file.
     """
     p = Path(path)
@@ -113,22 +106,41 @@ def _native_stderr_silenced():
 
 
 class FrameSource:
-    """A sequence of frames (see the module docstring for the frame format).
+    """The one frame-source contract: what every tracking loop reads
+    (:func:`caftrack.io.run_loop.run_tracker`, behind ``caftrack track``, ``caftrack bench`` and
+    ``examples/demo.py``).
 
-    Attributes: ``name`` (folder or file stem), ``fps`` (the video's, else 30), ``init_box``
-    (first ground-truth box, 0-based, or ``None``), ``ground_truth`` (``(n, 4)`` 0-based array
-    or ``None``), ``path``. Iterating yields frames and raises :class:`FrameError` at a frame
-    that cannot be read or whose shape differs from the first frame's.
+    * ``name``: the sequence's name (folder or file stem, or the benchmark target's name);
+    * ``path``: the folder or file it reads; ``fps``: the video's frame rate, else 30;
+    * ``ground_truth``: ``(n, 4)`` 0-based boxes, one per frame the source yields, or ``None``;
+      ``init_box``: its first row as a box (``None`` without ground truth);
+    * ``len(source)``: the number of frames (``TypeError`` for a video that does not say);
+    * iterating yields every frame, ``uint8`` gray ``(H, W)`` or BGR ``(H, W, 3)``, and raises
+      :class:`FrameError` at a frame that cannot be read or whose shape differs from the first
+      frame's, naming the frame (1-based number and 0-based index) and the file.
+
+    Image sources yield gray images as stored (``(H, W)``) unless made with ``expand_gray=True``,
+    which gives them as three equal BGR channels (the benchmark's sequences do, so that every
+    tracker of a benchmark gets three channels, as OpenCV reads a JPEG in colour).
     """
 
     name: str
+    path: Path
     fps: float = DEFAULT_FPS
-    init_box: Box | None = None
     ground_truth: np.ndarray | None = None
 
-    def __init__(self, path: Path, name: str) -> None:
-        self.path = path
+    def __init__(self, path: Path, name: str, ground_truth: np.ndarray | None = None) -> None:
+        self.path = Path(path)
         self.name = name
+        self.ground_truth = ground_truth
+
+    @property
+    def init_box(self) -> Box | None:
+        """The first ground-truth box (0-based), or ``None`` without ground truth."""
+        return None if self.ground_truth is None else as_box(self.ground_truth[0])
+
+    def __len__(self) -> int:  # pragma: no cover - abstract
+        raise NotImplementedError
 
     def __iter__(self) -> Iterator[np.ndarray]:  # pragma: no cover - abstract
         raise NotImplementedError
@@ -145,23 +157,33 @@ class FrameSource:
 
 
 class ImageFolderSource(FrameSource):
-    """Images in one folder (``.jpg/.jpeg/.png/.bmp``), in natural order of their names."""
+    """Image files (``.jpg/.jpeg/.png/.bmp``) read in the order given (:func:`open_source` sorts a
+    folder's names naturally); ``expand_gray`` gives gray images as BGR (see :class:`FrameSource`)."""
 
-    def __init__(self, path: Path, files: list[Path], name: str | None = None) -> None:
-        super().__init__(path, name or path.name)
-        self.files = files
+    def __init__(self, path: Path, files, name: str | None = None, ground_truth: np.ndarray | None = None,
+                 expand_gray: bool = False) -> None:
+        super().__init__(path, name or Path(path).name, ground_truth)
+        self.files = tuple(Path(f) for f in files)
+        self.expand_gray = bool(expand_gray)
 
     def __len__(self) -> int:
         return len(self.files)
 
+    def read_frame(self, i: int) -> np.ndarray:
+        """Frame ``i`` (0-based) alone; :class:`FrameError` names its number, index and file."""
+        try:
+            frame = read_image(self.files[i])
+        except FrameError as exc:
+            raise FrameError(f"frame {i + 1} (index {i}): {exc}") from None
+        if self.expand_gray and frame.ndim == 2:
+            frame = cv2.cvtColor(frame, cv2.COLOR_GRAY2BGR)
+        return frame
+
     def __iter__(self) -> Iterator[np.ndarray]:
         first_shape = None
-        for i, f in enumerate(self.files):
-            try:
-                frame = read_image(f)
-            except FrameError as exc:
-                raise FrameError(f"frame {i + 1} (index {i}): {exc}") from None
-            first_shape = self._check_shape(frame, first_shape, i, str(f))
+        for i in range(len(self.files)):
+            frame = self.read_frame(i)
+            first_shape = self._check_shape(frame, first_shape, i, str(self.files[i]))
             yield frame
 
     def __repr__(self) -> str:
@@ -214,48 +236,15 @@ class VideoSource(FrameSource):
         return f"VideoSource({str(self.path)!r})"
 
 
-def _image_files(folder: Path) -> list[Path]:
-    files = [f for f in folder.iterdir() if f.is_file() and f.suffix.lower() in IMAGE_SUFFIXES]
-    return sorted(files, key=lambda f: _natural_key(f.name))
-
-
-def _otb_target(folder: Path) -> str | None:
-    """The OTB target an OTB sequence folder stands for, or ``None``.
-
-    ``folder``'s name when that is an OTB-2013 / OTB-100 target with its
-    ``groundtruth_rect.txt`` in the folder; else the first ``<name>-<k>`` target (Jogging-1,
-    Jogging-2, Skating2-1, Human4-2, ...) whose ``groundtruth_rect.<k>.txt`` is there.
-    """
-    from ..bench.datasets import attributes_table, otb2013_frames  # lazy: datasets imports this module
-
-    known = set(otb2013_frames()) | set(attributes_table("otb100"))
-    name = folder.name
-    if name in known and (folder / "groundtruth_rect.txt").is_file():
-        return name
-    for k in range(1, 10):
-        if f"{name}-{k}" in known and (folder / f"groundtruth_rect.{k}.txt").is_file():
-            return f"{name}-{k}"
-    return None
-
-
-def _ground_truth_file(folder: Path) -> Path | None:
-    """``groundtruth_rect.txt`` if present, else the first ``groundtruth_rect*.txt`` (Jogging's ``.1``)."""
-    exact = folder / "groundtruth_rect.txt"
-    if exact.is_file():
-        return exact
-    cands = sorted(folder.glob("groundtruth_rect*.txt"), key=lambda f: _natural_key(f.name))
-    return cands[0] if cands else None
-
-
 def open_source(source: str | Path) -> FrameSource:
     """Open ``source``: an image folder, an OTB sequence folder, or a video file.
 
     * a folder holding ``img/`` is an OTB sequence. If its name is an OTB-2013 / OTB-100 target
-      (``Jogging``: Jogging-1, from ``groundtruth_rect.1.txt``) with its ground truth in the
-      folder, frames and ground truth are the benchmark's OPE range, as
-      :func:`caftrack.bench.datasets.load_otb_sequence` loads them (David: images 300-770;
-      Tiger1: from image 6), so the first frame and ``init_box`` belong together. Any other
-      such folder: all of ``img/``, and if it holds a ``groundtruth_rect*.txt``
+      (``Jogging``: Jogging-1, from ``groundtruth_rect.1.txt``; :func:`caftrack.io.otb.target_of_folder`)
+      with its ground truth in the folder, frames and ground truth are the benchmark's OPE
+      range (:func:`caftrack.io.otb.load_target`, as the benchmark loads them: David: images
+      300-770; Tiger1: from image 6), so the first frame and ``init_box`` belong together. Any
+      other such folder: all of ``img/``, and if it holds a ``groundtruth_rect*.txt``
       (``groundtruth_rect.txt`` preferred), ``ground_truth`` is that file as 0-based boxes
       and ``init_box`` its first row;
     * any other folder: its ``.jpg/.jpeg/.png/.bmp`` files in natural order;
@@ -273,25 +262,17 @@ def open_source(source: str | Path) -> FrameSource:
     if p.is_dir():
         img_dir = p / "img"
         if img_dir.is_dir():
-            target = _otb_target(p.resolve())
+            target = otb.target_of_folder(p.resolve())
             if target is not None:
-                from ..bench.datasets import load_otb_sequence
-
-                seq = load_otb_sequence(p.resolve().parent, target, attributes=None)
-                src = ImageFolderSource(p, list(seq.frames), name=p.name)
-                src.ground_truth = np.array(seq.ground_truth)
-                src.init_box = tuple(float(v) for v in src.ground_truth[0])  # type: ignore[assignment]
-                return src
-            files = _image_files(img_dir)
+                frames, gt = otb.load_target(p.resolve().parent, target)
+                return ImageFolderSource(p, frames, name=p.name, ground_truth=gt)
+            files = image_files(img_dir)
             if not files:
                 raise FrameError(f"OTB sequence folder {img_dir} holds no .jpg/.jpeg/.png/.bmp images")
-            src = ImageFolderSource(p, files, name=p.name)
-            gt_file = _ground_truth_file(p)
-            if gt_file is not None:
-                src.ground_truth = read_ground_truth(gt_file)
-                src.init_box = tuple(float(v) for v in src.ground_truth[0])  # type: ignore[assignment]
-            return src
-        files = _image_files(p)
+            gt_file = otb.ground_truth_file(p)
+            return ImageFolderSource(p, files, name=p.name,
+                                     ground_truth=read_ground_truth(gt_file) if gt_file is not None else None)
+        files = image_files(p)
         if not files:
             raise FrameError(f"folder {p} holds no .jpg/.jpeg/.png/.bmp images")
         return ImageFolderSource(p, files)

@@ -13,7 +13,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from .atomic import atomic_path
+from ..atomic import atomic_path
 from .track_log import LogRow, read_track_log
 
 

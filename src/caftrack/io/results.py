@@ -17,7 +17,7 @@ import numpy as np
 
 from ..boxes import from_otb, to_otb
 from ..errors import AnnotationError
-from .atomic import atomic_write_text
+from ..atomic import atomic_write_text
 
 _SPLIT = re.compile(r"[,\s]+")
 

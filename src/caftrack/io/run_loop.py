@@ -1,13 +1,15 @@
-"""The one tracking loop behind ``caftrack track`` and ``examples/demo.py``.
+"""The one tracking loop, behind ``caftrack track``, every ``caftrack bench`` job
+(:func:`caftrack.bench.runner.run_job`) and ``examples/demo.py``.
 
-:func:`run_tracker` drives any :class:`caftrack.interface.Tracker` over a
-:class:`~caftrack.io.frames.FrameSource` and writes, as asked: the OTB results file (1-based,
+:func:`run_tracker` drives any :class:`caftrack.interface.Tracker` over any
+:class:`~caftrack.io.frames.FrameSource` (an image folder, a video, a benchmark
+:class:`~caftrack.bench.datasets.Sequence`) and writes, as asked: the OTB results file (1-based,
 as :mod:`caftrack.io.results` formats it), the per-frame CSV log (0-based,
 :mod:`caftrack.io.track_log`) and an annotated video (:mod:`caftrack.io.video`). Frames are
 ``uint8`` gray or **BGR**; boxes are 0-based ``(x, y, w, h)``.
 
 Every output path is checked (opened) before the first frame: an unwritable one fails at once.
-Boxes and log rows are written frame by frame (:class:`~caftrack.io.atomic.PartialFile`:
+Boxes and log rows are written frame by frame (:class:`~caftrack.atomic.PartialFile`:
 ``.<name>.partial`` beside the target, flushed) and moved onto the targets when the run ends.
 Errors before the first frame is tracked (empty source, bad box, wrong weights) are raised at
 once and nothing is written. A :class:`~caftrack.errors.CaftrackError` in the middle (a corrupt
@@ -30,7 +32,7 @@ import numpy as np
 from ..boxes import Box, iou_many, valid_ground_truth, validate_box
 from ..errors import BoxError, CaftrackError, FrameError, OutputError
 from ..interface import Tracker
-from .atomic import PartialFile
+from ..atomic import PartialFile
 from .frames import FrameSource
 from .results import format_box_line
 from .track_log import HEADER_LINE, LogRow, format_log_line, row_from_result
@@ -47,6 +49,8 @@ class RunResult:
     error: CaftrackError | None = None
     wall_seconds: float = 0.0
     outputs: dict[str, Path] = field(default_factory=dict)
+    #: whether the tracker reported fusion weights (``info["weight_gray"]``) on some frame
+    has_fusion_weights: bool = False
 
     @property
     def n_frames(self) -> int:
@@ -128,6 +132,7 @@ def run_tracker(
     log_path: str | Path | None = None,
     video_path: str | Path | None = None,
     progress: bool = True,
+    keep_partial: bool = False,
 ) -> RunResult:
     """Track ``source`` from ``box`` (0-based; ``None`` = the source's first ground-truth box).
 
@@ -137,7 +142,9 @@ def run_tracker(
     as the run goes into ``.<name>.partial`` beside each target (flushed every frame: a killed
     run leaves them there) and moved onto the target when the run ends, also after a mid-run
     error or an unexpected exception (which is re-raised); if nothing was tracked they are
-    removed and existing targets are left alone. ``progress`` shows a tqdm bar with frames/s on
+    removed and existing targets are left alone. With ``keep_partial`` the partial files are
+    closed and left where they are, for a caller that stores the results itself (a benchmark job:
+    its client writes the files and removes the partial one). ``progress`` shows a tqdm bar with frames/s on
     a terminal (it stays silent when stderr is not a TTY). Returns a :class:`RunResult`; a
     mid-run :class:`CaftrackError` (or a failure to move an output onto its target, whose lines
     then stay in the partial file) is in ``.error``.
@@ -187,6 +194,7 @@ def run_tracker(
             for i, (res, secs) in enumerate(tracker.track(remember(itertools.chain([first], frames)), init_box)):
                 row = row_from_result(i + 1, res, secs)
                 result.rows.append(row)
+                result.has_fusion_weights = result.has_fusion_weights or "weight_gray" in (res.info or {})
                 if "results" in outputs:
                     outputs["results"].write(format_box_line(row.box) + "\n")
                 if "log" in outputs:
@@ -217,6 +225,9 @@ def run_tracker(
         for kind, f in outputs.items():
             if not result.rows:
                 f.abort()
+                continue
+            if keep_partial:
+                f.close()
                 continue
             try:
                 result.outputs[kind] = f.commit()

@@ -29,7 +29,7 @@ from typing import Any, Iterable, Mapping
 
 from ..boxes import Box
 from ..errors import AnnotationError
-from .atomic import atomic_path
+from ..atomic import atomic_path
 
 COLUMNS: tuple[str, ...] = (
     "frame", "x0", "y0", "w", "h", "confidence", "weight_gray", "weight_gradient", "updated", "seconds",
@@ -113,7 +113,7 @@ HEADER_LINE = ",".join(COLUMNS) + "\n"
 
 def format_log_line(row: LogRow | Mapping[str, Any]) -> str:
     """One CSV line (with its line end) for ``row``, as :func:`write_track_log` writes it; for
-    logs written as a run goes (:class:`caftrack.io.atomic.PartialFile`)."""
+    logs written as a run goes (:class:`caftrack.atomic.PartialFile`)."""
     r = _as_row(row)
     return ",".join([
         str(r.frame), _fmt(r.x), _fmt(r.y), _fmt(r.w), _fmt(r.h), _fmt(r.confidence),

@@ -1,5 +1,8 @@
 """The one image check and decoder behind every reader: tracked frames, benchmark sequences
-and training images.
+and training images, and which files count as images.
+
+This module sits below the tracker core, ``io`` and ``bench`` (it imports only
+:mod:`caftrack.errors`), so that the training code and the frame sources share it.
 
 OpenCV decodes a truncated JPEG without an error: libjpeg prints "Premature end of JPEG file"
 on stderr and fills the missing rows with gray, and a cut PNG can decode the same way. So
@@ -18,12 +21,16 @@ problem.
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import cv2
 import numpy as np
 
-from ..errors import FrameError
+from .errors import FrameError
+
+#: image file suffixes the folder readers pick up (compared lower-case)
+IMAGE_SUFFIXES = (".jpg", ".jpeg", ".png", ".bmp")
 
 _JPEG = b"\xff\xd8"
 _JPEG_EOI = b"\xff\xd9"
@@ -82,3 +89,14 @@ def read_image_file(path: str | Path, flags: int = cv2.IMREAD_UNCHANGED) -> np.n
     except OSError as exc:
         raise FrameError(f"image {p} cannot be read ({exc.strerror or exc})") from None
     return decode_image(data, str(p), flags)
+
+
+def natural_key(name: str) -> list:
+    """Sort key: ``img2.jpg`` before ``img10.jpg`` (numbers compared as numbers, text lower-case)."""
+    return [int(t) if t.isdigit() else t.lower() for t in re.split(r"(\d+)", name)]
+
+
+def image_files(folder: str | Path) -> list[Path]:
+    """The image files (:data:`IMAGE_SUFFIXES`, any case) directly in ``folder``, in natural order."""
+    files = [f for f in Path(folder).iterdir() if f.is_file() and f.suffix.lower() in IMAGE_SUFFIXES]
+    return sorted(files, key=lambda f: natural_key(f.name))
