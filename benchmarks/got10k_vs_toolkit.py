@@ -30,7 +30,6 @@ from pathlib import Path
 
 import numpy as np
 
-
 TOL = 1e-9
 
 
@@ -51,11 +50,10 @@ def main() -> None:
     matplotlib.use("Agg")
     from got10k.utils.metrics import center_error, rect_iou
 
-    from caftrack.io.otb import otb_names
     from caftrack.bench.scoring import _repair, score_results_dir
     from caftrack.boxes import from_otb, to_otb
     from caftrack.integrations.got10k import Got10kOTBDataset, experiment
-    from caftrack.io.results import read_boxes
+    from caftrack.io.otb import otb_names
 
     otb = args.shared / "data" / "otb"
     ann, published = otb / "annotations", otb / "results"

@@ -156,7 +156,7 @@ def test_another_root_is_refused_and_the_manifest_keeps_its_root(data, reference
     shutil.copytree(data, other)
     capsys.readouterr()
     assert bench(other, runs, "--seeds", "2") == 2
-    err = [l for l in capsys.readouterr().err.splitlines() if l.strip()]
+    err = [ln for ln in capsys.readouterr().err.splitlines() if ln.strip()]
     assert len(err) == 1 and str(data.resolve()) in err[0] and str(other.resolve()) in err[0]
     assert (runs / "manifest.json").read_text() == before
     assert boxes_files(runs) == boxes_files(reference)
@@ -171,7 +171,7 @@ def test_unwritable_run_folders_fail_before_any_job(data, tmp_path, capsys):
     runs.mkdir()
     (runs / "opencv-mosse").write_text("a file where the tracker's folder goes")
     assert bench(data, runs) == 2
-    err = [l for l in capsys.readouterr().err.splitlines() if l.strip()]
+    err = [ln for ln in capsys.readouterr().err.splitlines() if ln.strip()]
     assert len(err) == 1 and "opencv-mosse" in err[0] and "cannot be written" in err[0]
     assert not (runs / "opencv-kcf").exists() or not list((runs / "opencv-kcf").glob("*.txt"))  # nothing ran
 
@@ -202,7 +202,7 @@ def test_report_names_the_tracker_and_file_of_a_damaged_result(data, reference, 
     (runs / "opencv-mosse" / "SynB.txt").write_text("1,2,3,4\n")
     capsys.readouterr()
     assert main(["report", str(runs), "--out", str(tmp_path / "rep"), "--no-plots"]) == 2
-    err = [l for l in capsys.readouterr().err.splitlines() if l.strip()]
+    err = [ln for ln in capsys.readouterr().err.splitlines() if ln.strip()]
     assert len(err) == 1 and "tracker opencv-mosse, seed 0" in err[0] and str(runs / "opencv-mosse" / "SynB.txt") in err[0]
 
 

@@ -64,7 +64,7 @@ def run(args, capfd):
 
 
 def one_line_error(err: str) -> str:
-    lines = [l for l in err.splitlines() if l.strip()]
+    lines = [ln for ln in err.splitlines() if ln.strip()]
     assert len(lines) == 1, f"expected one stderr line, got {lines!r}"
     assert lines[0].startswith("caftrack: error: ")
     return lines[0]

@@ -21,9 +21,9 @@ from pathlib import Path
 import pytest
 
 from caftrack.cli import main
+from test_bench_resume import boxes_files
 
 from synthetic import write_dataset
-from test_bench_resume import boxes_files
 
 TRACKERS = "opencv-kcf,opencv-mosse"
 SEQS = "SynA,SynB,SynC"

@@ -22,7 +22,7 @@ def test_bundled_clip_is_complete_and_small():
     assert (CLIP / "PROVENANCE.md").read_text().count("CarDark") >= 1
     total = sum(p.stat().st_size for p in CLIP.rglob("*") if p.is_file())
     assert total < 3 * 1024 * 1024
-    assert len([l for l in (CLIP / "groundtruth_rect.txt").read_text().splitlines() if l.strip()]) == 100
+    assert len([ln for ln in (CLIP / "groundtruth_rect.txt").read_text().splitlines() if ln.strip()]) == 100
 
 
 def test_otb_folder_gives_zero_based_init_box_and_colour_frames():

@@ -13,8 +13,8 @@ import pytest
 
 from caftrack.bench.datasets import load_folder_sequence
 from caftrack.errors import FrameError, TrainingError
-from caftrack.io.frames import read_image
 from caftrack.images import check_image_bytes, decode_image
+from caftrack.io.frames import read_image
 from caftrack.training_data import load_gray_images
 
 CLIP = Path(__file__).resolve().parents[1] / "data" / "clips" / "CarDark-100"

@@ -33,7 +33,7 @@ def test_eq11_weights_multiply_previous_weights():
     # choose confidences whose Eq. (9) likelihood is [0.2, 0.4, 0.4]
     sigma = 1.0
     c = torch.log(torch.tensor([0.2, 0.4, 0.4], dtype=torch.float64)) * sigma
-    best = pf.observe(c, sigma)
+    pf.observe(c, sigma)
     # w ~ [0.1, 0.1, 0.1] -> uniform
     assert pf.weights.tolist() == pytest.approx([1 / 3, 1 / 3, 1 / 3])
     # Eq. (11) is not Eq. (9) alone: with these previous weights the likelihood's favourite loses

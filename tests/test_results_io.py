@@ -1,6 +1,5 @@
 """caftrack.io.results: OTB box files (1-based on disk, 0-based in memory)."""
 
-import math
 import os
 
 import numpy as np

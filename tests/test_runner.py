@@ -4,7 +4,6 @@ MOSSE trackers: local vs Dask executors, resume, a failing job, and the report's
 
 from __future__ import annotations
 
-import os
 import re
 import shutil
 from pathlib import Path
@@ -81,7 +80,7 @@ def test_local_and_dask_give_identical_files_and_report(data, tmp_path):
         prec[t] = np.mean([sc.precision20 for sc in scores])
         auc[t] = np.mean([sc.auc for sc in scores])
     for table, vals in ((t1, prec), (t2, auc)):
-        overall = next(l for l in table.splitlines() if l.startswith("| Overall (3)"))
+        overall = next(ln for ln in table.splitlines() if ln.startswith("| Overall (3)"))
         cells = [c.strip().strip("*") for c in overall.strip("|").split("|")[1:]]
         best = max(round(v, 3) for v in vals.values())
         for cell, t in zip(cells, TRACKERS.split(",")):

@@ -46,10 +46,10 @@ def test_cli_scores_published_struck(otb, capsys):
     rc = main(["score", str(otb / "results" / "Struck")])  # annotations found as ../../annotations
     out = capsys.readouterr().out
     assert rc == 0
-    overall = next(l for l in out.splitlines() if l.startswith("ALL"))
+    overall = next(ln for ln in out.splitlines() if ln.startswith("ALL"))
     assert overall.split()[-3:] == ["51", "0.474", "0.656"]
     # Struck's attribute AUCs in the OTB-2013 paper (Fig. 2 legends), e.g. occlusion 0.413, LR 0.372
-    rows = {l.split()[0]: l.split() for l in out.splitlines()[2:]}
+    rows = {ln.split()[0]: ln.split() for ln in out.splitlines()[2:]}
     assert rows["OCC"][-2] == "0.413" and rows["LR"][-2] == "0.372" and rows["IV"][-2] == "0.428"
     rc = main(["score", str(otb / "results" / "Struck"), "--annotations", str(otb / "annotations"),
                "--subset", "Tiger1,David", "--json"])

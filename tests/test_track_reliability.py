@@ -19,8 +19,17 @@ from caftrack.io.frames import open_source
 from caftrack.io.results import read_boxes
 from caftrack.io.run_loop import run_tracker
 from caftrack.io.track_log import read_track_log
+from test_cli_track import CLIP, StubTracker, copy_clip, one_line_error, run, stub_line
 
-from test_cli_track import CLIP, StubTracker, copy_clip, one_line_error, run, stub, stub_line  # noqa: F401
+
+@pytest.fixture
+def stub(monkeypatch):
+    """test_cli_track's stand-in tracker, patched in for ``caftrack.cli.track.make_tracker``."""
+    import caftrack.cli.track as track_mod
+
+    StubTracker.made = []
+    monkeypatch.setattr(track_mod, "make_tracker", StubTracker)
+    return StubTracker
 
 
 def test_truncated_jpeg_stops_the_run_and_keeps_the_boxes_before_it(stub, tmp_path, capfd):

@@ -43,7 +43,7 @@ def npy(tmp_path: Path, arr: np.ndarray, name: str = "imgs.npy") -> Path:
 
 
 def one_line(capsys) -> str:
-    lines = [l for l in capsys.readouterr().err.splitlines() if l.strip()]
+    lines = [ln for ln in capsys.readouterr().err.splitlines() if ln.strip()]
     assert len(lines) == 1, lines
     assert lines[0].startswith("caftrack: error: ")
     return lines[0]

@@ -51,9 +51,14 @@ def test_annotate_draws_boxes_at_zero_based_pixels(tmp_path):
     assert img[40, 59, 2] > 100 and img[49, 40, 2] > 100
     assert img[40, 40].tolist() == [0, 0, 0]
     assert frame.max() == 0  # the input is not drawn on
+    # the ground-truth box is drawn in GT_COLOR (green, anti-aliased), the tracked one in
+    # TRACK_COLOR (red), on the same 0-based outline pixels
     gt = vw.annotate(frame, gt_box=(10, 10, 20, 20))
-    assert gt[10, 15].tolist() == list(GT_COLOR) or gt[10, 15, 1] > 150
-    assert TRACK_COLOR != GT_COLOR
+    tr = vw.annotate(frame, box=(10, 10, 20, 20))
+    for y, x in ((10, 15), (29, 15), (15, 10), (15, 29)):
+        assert gt[y, x, 1] > 0.75 * GT_COLOR[1] and gt[y, x, 0] == gt[y, x, 2] == 0, (y, x, gt[y, x])
+        assert tr[y, x, 2] > 0.75 * TRACK_COLOR[2] and tr[y, x, 1] == 0, (y, x, tr[y, x])
+    assert gt[15, 15].tolist() == [0, 0, 0] and gt[y, x].tolist() != tr[y, x].tolist()
 
 
 def test_weight_bars_reflect_weights(tmp_path):
@@ -66,8 +71,11 @@ def test_weight_bars_reflect_weights(tmp_path):
     strip = slice(100 - 30, 100)
     bars = slice(80, 141)
     # more gray weight -> more light-gray bar pixels; the gradient bar is blue-dominant
-    lg = lambda im: int(((im[strip, bars] > 150).all(axis=-1) & (im[strip, bars] < 230).all(axis=-1)).sum())
-    bl = lambda im: int(((im[strip, bars, 0] > 200) & (im[strip, bars, 2] < 50)).sum())
+    def lg(im):  # light-gray pixels
+        return int(((im[strip, bars] > 150).all(axis=-1) & (im[strip, bars] < 230).all(axis=-1)).sum())
+
+    def bl(im):  # blue pixels
+        return int(((im[strip, bars, 0] > 200) & (im[strip, bars, 2] < 50)).sum())
     assert lg(hi) > lg(lo) + 50
     assert bl(lo) > bl(hi) + 50
     assert none[strip, bars].max() == 0  # no weights -> no bars

@@ -26,7 +26,8 @@ def as_box(values: Iterable[float]) -> Box:
     is anything whose items are not numbers.
     """
     if isinstance(values, (str, bytes)):
-        raise BoxError(f"a box is 4 numbers x,y,w,h, got the string {values!r} (parse text with caftrack.boxes.parse_box)")
+        raise BoxError(f"a box is 4 numbers x,y,w,h, got the string {values!r} "
+                       "(parse text with caftrack.boxes.parse_box)")
     try:
         vals = [float(v) for v in values]
     except (TypeError, ValueError):

@@ -43,7 +43,6 @@ from .seeds import check_seed
 from .sgd import weight_decay_sgd
 from .weights import save_autoencoders, save_tensors
 
-
 #: TrainConfig field -> the ``caftrack train`` option that sets it (for messages)
 OPTIONS = {"epochs": "--epochs", "batch_size": "--batch-size", "learning_rate": "--lr",
            "weight_penalty": "--weight-penalty", "momentum": "--momentum", "num_views": "--views",
@@ -261,7 +260,8 @@ def train_channel(x: torch.Tensor, cfg: TrainConfig, channel: str, out_dir: Path
     return model, losses
 
 
-def prepare_views(images: str | Path, cfg: TrainConfig, prefix: str | None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def prepare_views(images: str | Path, cfg: TrainConfig,
+                  prefix: str | None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(all images, held-out images, training views), all derived from ``cfg.seed``."""
     gray_all = training_data.load_gray_images(images, prefix)
     rng = np.random.default_rng(cfg.seed)

@@ -34,7 +34,7 @@ import numpy as np
 
 from ..boxes import Box, validate_box
 from ..errors import CaftrackError, FrameError
-from ..interface import TrackResult, Tracker
+from ..interface import Tracker, TrackResult
 
 
 def _cv2():

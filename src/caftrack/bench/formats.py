@@ -37,8 +37,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Iterable
 
-from ..errors import DatasetError
 from ..atomic import atomic_write_text
+from ..errors import DatasetError
 
 FORMATS = ("otb", "got10k", "pysot")
 

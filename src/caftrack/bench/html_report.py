@@ -55,7 +55,8 @@ td strong { color: #000; }
 figcaption { font-size: 12px; color: #555; text-align: center; }
 .thumb { display: block; border: 1px solid #ccc; }
 .legend span { display: inline-block; margin: 2px 10px 2px 0; font-size: 13px; }
-.sw { display: inline-block; width: 12px; height: 12px; margin-right: 4px; vertical-align: -1px; border: 1px solid #555; }
+.sw { display: inline-block; width: 12px; height: 12px; margin-right: 4px; vertical-align: -1px;
+      border: 1px solid #555; }
 """
 
 
@@ -112,7 +113,8 @@ def _speed_table(report: Report) -> str:
         if c.seed_scores:
             am, asd, k = _seed_stats(c, Metric.AUC)
             pm, psd, _ = _seed_stats(c, Metric.PRECISION)
-            cells = [fps, str(k), f"{am:.3f}", f"{asd:.3f}" if k > 1 else "-", f"{pm:.3f}", f"{psd:.3f}" if k > 1 else "-"]
+            cells = [fps, str(k), f"{am:.3f}", f"{asd:.3f}" if k > 1 else "-",
+                     f"{pm:.3f}", f"{psd:.3f}" if k > 1 else "-"]
         else:
             cells = [fps, "-", "-", "-", "-", "-"]
         rows.append(f'<tr><td class="l">{_e(c.name)}</td>' + "".join(f"<td>{x}</td>" for x in cells) + "</tr>")
@@ -168,6 +170,11 @@ def _thumbnail(image: np.ndarray, boxes, out: Path) -> None:
     os.replace(tmp, out)
 
 
+def _best_cell(v: float, best: float) -> str:
+    """A 3-decimal cell, bold when it equals ``best`` as printed."""
+    return f"<td><strong>{v:.3f}</strong></td>" if round(v, 3) == round(best, 3) else f"<td>{v:.3f}</td>"
+
+
 def _sequence_section(report: Report, out: Path, runs, root, annotations, colors) -> str:
     from ..io.results import read_boxes
 
@@ -201,11 +208,12 @@ def _sequence_section(report: Report, out: Path, runs, root, annotations, colors
         best_a, best_p = np.nanmax(aucs), np.nanmax(precs)
         cells = []
         for a, p in zip(aucs, precs):
-            cells.append(f"<td><strong>{a:.3f}</strong></td>" if round(a, 3) == round(best_a, 3) else f"<td>{a:.3f}</td>")
-            cells.append(f"<td><strong>{p:.3f}</strong></td>" if round(p, 3) == round(best_p, 3) else f"<td>{p:.3f}</td>")
+            cells.append(_best_cell(a, best_a))
+            cells.append(_best_cell(p, best_p))
         rows.append(f'<tr><td class="l">{_e(n)}</td><td class="l">{attrs}</td>{first}{last}{"".join(cells)}</tr>')
     legend = "".join(
-        f'<span><i class="sw" style="background:{_hex(rgb)}"></i>{_e(c.name)}</span>' for c, rgb in zip(report.columns, colors)
+        f'<span><i class="sw" style="background:{_hex(rgb)}"></i>{_e(c.name)}</span>'
+        for c, rgb in zip(report.columns, colors)
     )
     legend += '<span><i class="sw" style="background:#fff"></i>ground truth</span>'
     return (
@@ -288,7 +296,8 @@ def write_html(
         out, "plots/precision_Overall.png", "Precision plot, all sequences"
     )
     parts.append("<h2>Success and precision (Figs. 4-5)</h2>")
-    parts.append(f'<div class="plots">{overall}</div>' if overall else '<p class="meta">Plots not drawn (--no-plots).</p>')
+    parts.append(f'<div class="plots">{overall}</div>' if overall
+                 else '<p class="meta">Plots not drawn (--no-plots).</p>')
     parts += ["<h2>Table 1. Precision (at 20 px)</h2>", _table(report, Metric.PRECISION)]
     parts += ["<h2>Table 2. Success rate (AUC)</h2>", _table(report, Metric.AUC)]
     parts += ["<h2>Speed and seeds</h2>", _speed_table(report)]
@@ -303,7 +312,8 @@ def write_html(
             if pair:
                 pairs.append(f'<div class="pair">{pair}</div>')
     parts.append("<h2>Per attribute</h2>")
-    parts.append(f'<div class="plots">{"".join(pairs)}</div>' if pairs else '<p class="meta">No per-attribute plots.</p>')
+    parts.append(f'<div class="plots">{"".join(pairs)}</div>' if pairs
+                 else '<p class="meta">No per-attribute plots.</p>')
     parts += ["<h2>Per sequence</h2>", _sequence_section(report, out, runs, root, annotations, colors)]
     parts += ["<h2>Fusion weights of the CAF trackers (Fig. 7)</h2>", _fusion_section(report, out, runs, fusion_seqs)]
     parts.append("</body></html>")

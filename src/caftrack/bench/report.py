@@ -298,7 +298,8 @@ def write_report(
         if c.seed_scores:
             am, asd, k = _seed_stats(c, Metric.AUC)
             pm, psd, _ = _seed_stats(c, Metric.PRECISION)
-            r = [c.name, fps, str(k), f"{am:.3f}", f"{asd:.3f}" if k > 1 else "-", f"{pm:.3f}", f"{psd:.3f}" if k > 1 else "-"]
+            r = [c.name, fps, str(k), f"{am:.3f}", f"{asd:.3f}" if k > 1 else "-",
+                 f"{pm:.3f}", f"{psd:.3f}" if k > 1 else "-"]
         else:
             r = [c.name, fps, "-", "-", "-", "-", "-"]
         rows.append(r)

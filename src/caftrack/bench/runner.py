@@ -61,8 +61,15 @@ from ..atomic import atomic_write_text
 from ..errors import CaftrackError, DatasetError, OutputError
 from ..seeds import SEED_MAX
 from .datasets import Sequence
-from .job_record import NOT_RUN, job_fingerprint, job_state, sequence_fingerprint, text_sha256, tracker_fingerprint, \
-    write_record
+from .job_record import (
+    NOT_RUN,
+    job_fingerprint,
+    job_state,
+    sequence_fingerprint,
+    text_sha256,
+    tracker_fingerprint,
+    write_record,
+)
 from .layout import JobFiles, append_error, check_root, check_writable, job_dir, write_manifest
 
 EXECUTORS = ("local", "dask")

@@ -15,16 +15,22 @@ from ..errors import CaftrackError
 
 
 @click.command("bench")
-@click.option("--root", required=True, type=click.Path(path_type=Path), help="OTB sequences folder (<Seq>/img, groundtruth_rect.txt).")
-@click.option("--subset", default="available", show_default=True, help="otb2013, otb100, available, or a comma list of sequence names.")
-@click.option("--trackers", default="caf", show_default=True, help="Comma list of registry names (caf, caf-plus, opencv-kcf, ...) or variants with CAFConfig overrides, e.g. 'caf[num_particles=600]'.")
+@click.option("--root", required=True, type=click.Path(path_type=Path),
+              help="OTB sequences folder (<Seq>/img, groundtruth_rect.txt).")
+@click.option("--subset", default="available", show_default=True,
+              help="otb2013, otb100, available, or a comma list of sequence names.")
+@click.option("--trackers", default="caf", show_default=True,
+              help="Comma list of registry names (caf, caf-plus, opencv-kcf, ...) or variants with CAFConfig "
+                   "overrides, e.g. 'caf[num_particles=600]'.")
 @click.option("--out", "runs", required=True, type=click.Path(path_type=Path), help="Run folder RUNS.")
 @click.option("--seeds", default=1, show_default=True, type=int, help="Number of seeds per job (0..K-1).")
 @click.option("--workers", default=1, show_default=True, type=int, help="Parallel jobs.")
 @click.option("--executor", default="local", show_default=True, type=click.Choice(["local", "dask"]))
 @click.option("--scheduler", default=None, help="Dask scheduler address (tcp://host:8786); default: a LocalCluster.")
-@click.option("--attributes", default="otb2013", show_default=True, help="Attribute flags: otb2013, otb100, or a TSV file (sequence<TAB>IV<TAB>...).")
-@click.option("--annotations", default=None, type=click.Path(path_type=Path), help="Toolkit annotations folder for sequences without ground truth.")
+@click.option("--attributes", default="otb2013", show_default=True,
+              help="Attribute flags: otb2013, otb100, or a TSV file (sequence<TAB>IV<TAB>...).")
+@click.option("--annotations", default=None, type=click.Path(path_type=Path),
+              help="Toolkit annotations folder for sequences without ground truth.")
 @click.option("--no-progress", is_flag=True, help="No progress bar.")
 def bench(root, subset, trackers, runs, seeds, workers, executor, scheduler, attributes, annotations, no_progress):
     """Run TRACKERS on the SUBSET of ROOT into OUT; rerunning resumes (finished jobs are skipped)."""
@@ -61,4 +67,5 @@ def bench(root, subset, trackers, runs, seeds, workers, executor, scheduler, att
     click.echo(summary.line())
     if summary.failed:
         # a CaftrackError: the CLI prints this one line and exits with status 2
-        raise CaftrackError(f"{len(summary.failed)} of {summary.total} jobs failed; tracebacks in {Path(runs) / 'errors.log'}")
+        raise CaftrackError(f"{len(summary.failed)} of {summary.total} jobs failed; "
+                            f"tracebacks in {Path(runs) / 'errors.log'}")

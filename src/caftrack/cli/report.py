@@ -13,11 +13,15 @@ import click
 
 @click.command("report")
 @click.argument("runs", type=click.Path(path_type=Path))
-@click.option("--published", multiple=True, type=click.Path(path_type=Path), help="Folder of published results, one sub-folder per tracker (repeatable).")
-@click.option("--annotations", default=None, type=click.Path(path_type=Path), help="Toolkit annotations folder (<Seq>.txt) for the ground truth.")
-@click.option("--root", default=None, type=click.Path(path_type=Path), help="Sequences folder for the ground truth (default: the one in RUNS/manifest.json).")
+@click.option("--published", multiple=True, type=click.Path(path_type=Path),
+              help="Folder of published results, one sub-folder per tracker (repeatable).")
+@click.option("--annotations", default=None, type=click.Path(path_type=Path),
+              help="Toolkit annotations folder (<Seq>.txt) for the ground truth.")
+@click.option("--root", default=None, type=click.Path(path_type=Path),
+              help="Sequences folder for the ground truth (default: the one in RUNS/manifest.json).")
 @click.option("--out", required=True, type=click.Path(path_type=Path), help="Report folder.")
-@click.option("--fusion-seqs", default="", help="Comma list of sequences whose CAF fusion weights to plot (e.g. CarDark).")
+@click.option("--fusion-seqs", default="",
+              help="Comma list of sequences whose CAF fusion weights to plot (e.g. CarDark).")
 @click.option("--no-plots", is_flag=True, help="Skip the success/precision PNGs.")
 @click.option("--no-html", is_flag=True, help="Skip OUT/index.html (with its thumbnails and fusion plots).")
 def report(runs, published, annotations, root, out, fusion_seqs, no_plots, no_html):

@@ -29,13 +29,15 @@ from ..config import FUSIONS
 @click.option("--video", type=click.Path(dir_okay=False, path_type=Path), default=None,
               help="Annotated video (.mp4 or .avi): tracked box, ground truth, frame number, fusion weights.")
 @click.option("--log", type=click.Path(dir_okay=False, path_type=Path), default=None,
-              help="Per-frame CSV log (frame number, 0-based box x0,y0,w,h, confidence, the two fusion weights, updated, seconds).")
+              help="Per-frame CSV log (frame number, 0-based box x0,y0,w,h, confidence, the two fusion weights, "
+                   "updated, seconds).")
 @click.option("--tracker", "tracker_name", default="caf", show_default=True,
               help="Registry name: caf (the paper), caf-plus (recommended), caf-average, caf-gray, caf-gradient, "
               "opencv-csrt, opencv-kcf, ... or a variant such as 'caf-plus[num_particles=300]'.")
 @click.option("--seed", type=int, default=None, help="Random seed (particles, negative samples). Default 0.")
 @click.option("--fusion", type=click.Choice(FUSIONS), default=None,
-              help="adaptive = the paper's Eq. (5) (default); average = fixed 0.5/0.5; gray / gradient = one network only.")
+              help="adaptive = the paper's Eq. (5) (default); average = fixed 0.5/0.5; gray / gradient = one "
+                   "network only.")
 @click.option("--weights", type=click.Path(dir_okay=False, path_type=Path), default=None,
               help="Network weights (.safetensors). Default: the weights shipped with caftrack.")
 @click.option("--particles", type=click.IntRange(min=2), default=None, help="Number of particles (paper: 1000).")
@@ -55,7 +57,6 @@ def track(source, box_text, out, video, log, tracker_name, seed, fusion, weights
     from ..io.frames import open_source
     from ..io.run_loop import run_tracker
     from ..registry import parse
-
     from ..seeds import check_seed
 
     spec = parse(tracker_name)

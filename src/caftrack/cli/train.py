@@ -28,8 +28,10 @@ class TqdmProgress:
 
 
 @click.command()
-@click.option("--images", required=True, type=click.Path(), help="A .zip, a folder of images, or a .npy (N,32,32[,3]) array.")
-@click.option("--out", "out_dir", required=True, type=click.Path(), help="Output folder (weights, model card, checkpoints).")
+@click.option("--images", required=True, type=click.Path(),
+              help="A .zip, a folder of images, or a .npy (N,32,32[,3]) array.")
+@click.option("--out", "out_dir", required=True, type=click.Path(),
+              help="Output folder (weights, model card, checkpoints).")
 @click.option("--prefix", default=None, help="Keep only zip members / paths starting with this (e.g. train/).")
 @click.option("--epochs", default=20, show_default=True, help="Epochs (paper IV.A: 20).")
 @click.option("--batch-size", default=100, show_default=True, help="Mini-batch (paper IV.A: 100).")
@@ -58,7 +60,8 @@ def train(images, out_dir, prefix, epochs, batch_size, lr, weight_penalty, momen
     from ..training import TrainConfig, train_autoencoders
 
     cfg = TrainConfig(epochs=epochs, batch_size=batch_size, learning_rate=lr, weight_penalty=weight_penalty,
-                      momentum=momentum, schedule=schedule, num_views=views, holdout=holdout, seed=seed, threads=threads,
+                      momentum=momentum, schedule=schedule, num_views=views, holdout=holdout, seed=seed,
+                      threads=threads,
                       channels=tuple(c.strip() for c in channels.split(",") if c.strip()))
 
     path = train_autoencoders(images, out_dir, cfg, prefix=prefix,

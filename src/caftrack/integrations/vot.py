@@ -150,7 +150,8 @@ class TraxGuard:
                 chunk = os.read(self.in_fd, 65536)
                 if not chunk:
                     if pending or buf.strip():
-                        self.reason = "malformed TraX message: the client closed the connection in the middle of a request"
+                        self.reason = ("malformed TraX message: the client closed the connection in the middle "
+                                       "of a request")
                     else:
                         self.eof = True
                     return

@@ -22,8 +22,8 @@ from typing import Iterable
 import cv2
 import numpy as np
 
-from ..errors import DatasetError
 from ..atomic import atomic_write_text
+from ..errors import DatasetError
 
 
 def _fmt(v: float) -> str:

@@ -27,9 +27,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Iterable, Mapping
 
+from ..atomic import atomic_path
 from ..boxes import Box
 from ..errors import AnnotationError
-from ..atomic import atomic_path
 
 COLUMNS: tuple[str, ...] = (
     "frame", "x0", "y0", "w", "h", "confidence", "weight_gray", "weight_gradient", "updated", "seconds",
@@ -189,5 +189,6 @@ def read_track_log(path: str | Path) -> list[LogRow]:
                     seconds=float(rec[idx["seconds"]]),
                 ))
             except ValueError:
-                raise AnnotationError(f"track log {p} line {lineno}: malformed value in {','.join(rec)[:80]!r}") from None
+                raise AnnotationError(
+                    f"track log {p} line {lineno}: malformed value in {','.join(rec)[:80]!r}") from None
     return out
