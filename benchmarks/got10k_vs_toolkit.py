@@ -98,9 +98,11 @@ def main() -> None:
                 "tracker": t, "sequence": "OVERALL", "frames": sum(len(dataset[n][1]) for n in names),
                 "repaired_rows": sum(r["repaired_rows"] for r in rows if r["tracker"] == t),
                 "got10k_auc": perf[t]["overall"]["success_score"], "toolkit_auc": o.auc,
-                "repaired_auc": float(np.mean([r["repaired_auc"] for r in rows if r["tracker"] == t and r["sequence"] != "OVERALL"])),
+                "repaired_auc": float(np.mean([r["repaired_auc"] for r in rows
+                                               if r["tracker"] == t and r["sequence"] != "OVERALL"])),
                 "got10k_p20": perf[t]["overall"]["precision_score"], "toolkit_p20": o.precision20,
-                "repaired_p20": float(np.mean([r["repaired_p20"] for r in rows if r["tracker"] == t and r["sequence"] != "OVERALL"])),
+                "repaired_p20": float(np.mean([r["repaired_p20"] for r in rows
+                                               if r["tracker"] == t and r["sequence"] != "OVERALL"])),
             })
     finally:
         shutil.rmtree(work, ignore_errors=True)
@@ -113,7 +115,8 @@ def main() -> None:
             w.writerow({k: (f"{v:.6f}" if isinstance(v, float) else v) for k, v in r.items()})
 
     print(f"{len(trackers)} trackers x {len(names)} targets; rows in {path}\n")
-    print("| tracker | rows repaired | AUC got10k | AUC toolkit | diff | of which repair | of which grid | P@20 got10k | P@20 toolkit | diff | of which repair | of which grid |")
+    print("| tracker | rows repaired | AUC got10k | AUC toolkit | diff | of which repair | of which grid "
+          "| P@20 got10k | P@20 toolkit | diff | of which repair | of which grid |")
     print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
     for r in (r for r in rows if r["sequence"] == "OVERALL"):
         da, dp = r["got10k_auc"] - r["toolkit_auc"], r["got10k_p20"] - r["toolkit_p20"]

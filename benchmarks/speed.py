@@ -76,7 +76,8 @@ def track_once(name: str, frames, box, seed: int, threads: int | None):
 def header(args, n) -> None:
     import torch
 
-    print(f"# torch {torch.__version__}, threads={torch.get_num_threads()}, cpu={platform.processor() or platform.machine()}, "
+    print(f"# torch {torch.__version__}, threads={torch.get_num_threads()}, "
+          f"cpu={platform.processor() or platform.machine()}, "
           f"cores={os.cpu_count()}, load average={os.getloadavg()[0]:.2f}")
 
 
@@ -102,7 +103,8 @@ def per_stage(args, seq, frames) -> None:
 def compare(args, seq, frames) -> None:
     names = [args.tracker] + split_top_level(args.vs)
     n = len(frames)
-    print(f"# one-run comparison: {seq.name}, {n} frames ({n - 1} timed), {args.rounds} rounds, order {' '.join(names)}")
+    print(f"# one-run comparison: {seq.name}, {n} frames ({n - 1} timed), {args.rounds} rounds, "
+          f"order {' '.join(names)}")
     header(args, n)
     med = {k: [] for k in names}
     p90 = {k: [] for k in names}
@@ -119,7 +121,8 @@ def compare(args, seq, frames) -> None:
     for name in names:
         m = float(np.median(med[name]))
         print(f"{name:<24}{m:>10.2f}{np.median(p90[name]):>9.2f}{1e3 / m:>10.1f}{base / m:>14.2f}")
-    print(f"(frame-rate ratio of {names[0]} to each: " + ", ".join(f"{n_}: {np.median(med[n_]) / base:.2f}x" for n_ in names[1:]) + ")")
+    ratios = ", ".join(f"{n_}: {np.median(med[n_]) / base:.2f}x" for n_ in names[1:])
+    print(f"(frame-rate ratio of {names[0]} to each: {ratios})")
 
 
 def long_run(args) -> None:
@@ -161,7 +164,8 @@ def _rss_mb() -> float:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--tracker", default="caf", help="registry name or variant (caf, caf-plus, 'caf[num_particles=600]', opencv-csrt ...)")
+    ap.add_argument("--tracker", default="caf",
+                    help="registry name or variant (caf, caf-plus, 'caf[num_particles=600]', opencv-csrt ...)")
     ap.add_argument("--sequence", default="Car4")
     ap.add_argument("--frames", type=int, default=None, help="first N frames (default: all)")
     ap.add_argument("--threads", type=int, default=None, help="torch threads (default: torch's choice)")

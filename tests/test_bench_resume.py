@@ -203,7 +203,8 @@ def test_report_names_the_tracker_and_file_of_a_damaged_result(data, reference, 
     capsys.readouterr()
     assert main(["report", str(runs), "--out", str(tmp_path / "rep"), "--no-plots"]) == 2
     err = [ln for ln in capsys.readouterr().err.splitlines() if ln.strip()]
-    assert len(err) == 1 and "tracker opencv-mosse, seed 0" in err[0] and str(runs / "opencv-mosse" / "SynB.txt") in err[0]
+    assert len(err) == 1 and "tracker opencv-mosse, seed 0" in err[0]
+    assert str(runs / "opencv-mosse" / "SynB.txt") in err[0]
 
 
 def test_killed_bench_resumes_to_the_same_bytes(tmp_path):

@@ -100,5 +100,6 @@ def test_workers_return_results_and_the_client_writes_them(tmp_path):
         for s in SEQS.split(","):
             rec = json.loads((runs / t / "seed-1" / f"{s}.job.json").read_text())
             assert rec["fingerprint"]["sequence"]["name"] == s and rec["frames"] == 15
-    left = [p for p in worker_dir.rglob("*") if p.suffix in (".txt", ".csv", ".partial") or p.name.endswith(".job.json")]
+    left = [p for p in worker_dir.rglob("*")
+            if p.suffix in (".txt", ".csv", ".partial") or p.name.endswith(".job.json")]
     assert left == []  # the workers wrote no results of their own

@@ -129,7 +129,8 @@ def test_fewer_images_than_ground_truth_raises(tmp_path):
 
 def test_ground_truth_count_mismatch_with_table_raises(tmp_path):
     make_seq(tmp_path, "Football1", 81, {"groundtruth_rect.txt": lines(70)})
-    with pytest.raises(FrameRangeError, match=r"Football1.*groundtruth_rect.txt has 70 boxes.*expects 74 \(frames 1-74\)"):
+    with pytest.raises(FrameRangeError,
+                       match=r"Football1.*groundtruth_rect.txt has 70 boxes.*expects 74 \(frames 1-74\)"):
         D.load_otb_sequence(tmp_path, "Football1")
     # the toolkit annotations are cut by the same rule, with the same error
     (tmp_path / "annotations").mkdir()

@@ -82,5 +82,6 @@ def test_export_names_and_tiger1_from_published(shared_dir, tmp_path, capsys):
     back = _score_json(capsys, str(tmp_path / "p" / "KCF"), *common, "--subset", ",".join(names), "--format", "pysot")
     assert back["sequences"] == ref["sequences"] and back["overall"] == ref["overall"]
     ref2 = _score_json(capsys, str(otb / "results" / "KCF"), *common, "--subset", "Jogging-1,CarDark")
-    back2 = _score_json(capsys, str(tmp_path / "g" / "KCF"), *common, "--subset", "Jogging-1,CarDark", "--format", "got10k")
+    back2 = _score_json(capsys, str(tmp_path / "g" / "KCF"), *common, "--subset", "Jogging-1,CarDark",
+                        "--format", "got10k")
     assert back2["sequences"] == ref2["sequences"]

@@ -96,7 +96,9 @@ def test_index_html_is_self_contained_with_every_section(report_dir):
     table1 = page.split("Table 1.")[1].split("Table 2.")[0]
     table2 = page.split("Table 2.")[1].split("Speed and seeds")[0]
     for table in (table1, table2):
-        assert len(re.findall(r"<tr><td class=\"l\">[^<]*(?:<abbr[^>]*>\w+</abbr>)?[^<]*\(1\)</td>(?:<td>.*?</td>)*?<td><strong>\d\.\d{3}/1</strong></td>", table)) == 3
+        row_with_bold_best = (r"<tr><td class=\"l\">[^<]*(?:<abbr[^>]*>\w+</abbr>)?[^<]*\(1\)</td>"
+                              r"(?:<td>.*?</td>)*?<td><strong>\d\.\d{3}/1</strong></td>")
+        assert len(re.findall(row_with_bold_best, table)) == 3
     assert re.search(r"<td>\d\.\d{3}/2</td>", table2)  # the two trackers' AUCs differ
     # frames/s of both run trackers
     speed = page.split("Speed and seeds")[1].split("Per attribute")[0]

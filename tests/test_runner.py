@@ -120,7 +120,8 @@ def test_resume_reruns_only_missing_job(data, tmp_path):
         if p.name not in ("SynB.txt", "SynB.times.txt") or p.parent.name != "opencv-kcf":
             assert p.stat().st_mtime_ns == m, p  # untouched
     # results + times + job record, no duplicates
-    assert sorted(p.name for p in (runs / "opencv-kcf").glob("SynB*")) == ["SynB.job.json", "SynB.times.txt", "SynB.txt"]
+    names = sorted(p.name for p in (runs / "opencv-kcf").glob("SynB*"))
+    assert names == ["SynB.job.json", "SynB.times.txt", "SynB.txt"]
     assert len(read_boxes(victim)) == 15
     # a third run does nothing
     assert bench(data, runs) == 0
@@ -191,5 +192,6 @@ def test_caf_run_logs_fusion_weights(data, tmp_path, monkeypatch):
     rows = read_track_log(runs / "caf" / "SynA.frames.csv")
     assert len(rows) == 10 and all(0 <= r.weight_gray <= 1 for r in rows[1:])
     rep = tmp_path / "rep"
-    assert main(["report", str(runs), "--root", str(data), "--out", str(rep), "--fusion-seqs", "SynA", "--no-plots"]) == 0
+    assert main(["report", str(runs), "--root", str(data), "--out", str(rep), "--fusion-seqs", "SynA",
+                 "--no-plots"]) == 0
     assert (rep / "fusion" / "caf_SynA.png").stat().st_size > 0

@@ -164,7 +164,8 @@ def test_score_results_dir_slices_tiger1_to_ope_frames(bench):
     assert ts.attributes["Tiger1"] == frozenset({"IV", "OPR", "OCC", "DEF", "MB", "FM", "IPR"})
     assert ts.attribute("OCC").n_sequences == 1 and ts.attribute("SV").n_sequences == 0
     # "available": OTB targets with both annotation and results
-    assert list(score_results_dir(bench / "results" / "Trk", bench / "annotations", "available").sequences) == ["Tiger1"]
+    ts = score_results_dir(bench / "results" / "Trk", bench / "annotations", "available")
+    assert list(ts.sequences) == ["Tiger1"]
 
 
 def test_score_results_dir_errors(bench):

@@ -46,7 +46,8 @@ def test_roundtrip(tmp_path):
 
 
 def test_dict_rows_and_x_y_alias(tmp_path):
-    p = write_track_log(tmp_path / "d.csv", [{"frame": 1, "box": (1, 2, 3, 4)}, {"frame": 2, "x0": 5, "y0": 6, "w": 7, "h": 8}])
+    p = write_track_log(tmp_path / "d.csv",
+                        [{"frame": 1, "box": (1, 2, 3, 4)}, {"frame": 2, "x0": 5, "y0": 6, "w": 7, "h": 8}])
     back = read_track_log(p)
     assert [r.box for r in back] == [(1, 2, 3, 4), (5, 6, 7, 8)]
     alias = tmp_path / "alias.csv"
@@ -107,7 +108,8 @@ def test_fusion_plot_from_rows_has_black_and_blue_lines(tmp_path):
 def test_fusion_plot_other_inputs(tmp_path):
     wg = np.linspace(0.2, 0.8, 30)
     _png_ok(plot_fusion_weights((wg, 1 - wg), tmp_path / "a.png"))
-    _png_ok(plot_fusion_weights({"frame": np.arange(1, 31), "weight_gray": wg, "weight_gradient": 1 - wg}, tmp_path / "b.png"))
+    data = {"frame": np.arange(1, 31), "weight_gray": wg, "weight_gradient": 1 - wg}
+    _png_ok(plot_fusion_weights(data, tmp_path / "b.png"))
     log = write_track_log(tmp_path / "log.csv", _rows(10))
     _png_ok(plot_fusion_weights(log, tmp_path / "c.png"))
     with pytest.raises(ValueError, match="length"):

@@ -189,7 +189,8 @@ def _reason(out: bytes) -> str:
         ('@@TRAX:initialize garbage\n', False, "not a TraX message"),  # libtrax alone waits for ever
         ('@@TRAX:initialize "72,125,29,23"\n', True, "in the middle of a request"),  # libtrax alone spins
         ('@@TRAX:frobnicate "x"\n', False, "unknown TraX command"),
-        ('@@TRAX:initialize "72,125,29,23"\n@@TRAX:frame "file:///x.jpg" "a=b" "extra"\n', False, "malformed TraX message"),
+        ('@@TRAX:initialize "72,125,29,23"\n@@TRAX:frame "file:///x.jpg" "a=b" "extra"\n', False,
+         "malformed TraX message"),
         ('hello\n', False, "not a TraX message"),
     ],
 )
