@@ -18,7 +18,7 @@ import os
 import tempfile
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Iterator
+from typing import Iterator, TextIO
 
 from .errors import OutputError
 
@@ -78,7 +78,7 @@ class PartialFile:
         self.what = what
         self.partial = self.path.with_name(f".{self.path.name}.partial")
         self.lines = 0
-        self._fh = None
+        self._fh: TextIO | None = None
         if self.path.is_dir():
             raise OutputError(f"{what} {self.path} cannot be written: it is a folder")
         try:
@@ -93,11 +93,17 @@ class PartialFile:
             self.write(header)
             self.lines = 0
 
+    def _file(self) -> TextIO:
+        if self._fh is None:  # pragma: no cover - __init__ raised before opening it
+            raise OutputError(f"{self.what} {self.path}: the partial file was never opened")
+        return self._fh
+
     def write(self, text: str) -> None:
         """Append ``text`` (whole lines, ending in ``\\n``) and flush it."""
+        fh = self._file()
         try:
-            self._fh.write(text)
-            self._fh.flush()
+            fh.write(text)
+            fh.flush()
         except OSError as exc:
             raise OutputError(f"{self.what} {self.path}: writing {self.partial.name} failed: {_reason(exc)}") from None
         self.lines += text.count("\n")
@@ -112,15 +118,16 @@ class PartialFile:
         If the move fails, the partial file stays where it is (nothing written is lost) and an
         :class:`OutputError` says where the lines are.
         """
+        fh = self._file()
         try:
-            self._fh.flush()
-            os.fsync(self._fh.fileno())
-            self._fh.close()
+            fh.flush()
+            os.fsync(fh.fileno())
+            fh.close()
             os.chmod(self.partial, 0o644)
             os.replace(self.partial, self.path)
         except OSError as exc:
-            if not self._fh.closed:
-                self._fh.close()
+            if not fh.closed:
+                fh.close()
             raise OutputError(f"{self.what} {self.path} cannot be written ({_reason(exc)}); its {self.lines} "
                               f"lines are kept in {self.partial}") from None
         return self.path

@@ -210,7 +210,9 @@ def train_channel(x: torch.Tensor, cfg: TrainConfig, channel: str, out_dir: Path
     seed = cfg.seed * 7919 + CHANNELS.index(channel)
     model = DeepAutoEncoder(LAYERS, generator=torch.Generator().manual_seed(seed))
     stages = stage_modules(model, cfg.schedule)
-    start_stage, start_epoch, losses, momentum = 0, 0, [[] for _ in stages], {}
+    start_stage, start_epoch = 0, 0
+    losses: list[list[float]] = [[] for _ in stages]
+    momentum: dict[int, torch.Tensor] = {}
     ckpt = _checkpoint_path(out_dir, channel) if out_dir is not None else None
     if resume and ckpt is not None and ckpt.exists():
         start_stage, start_epoch, losses, momentum = load_checkpoint(ckpt, model, digest)

@@ -28,7 +28,7 @@ frame (gray is replicated, which is lossless for those that convert back to gray
 
 from __future__ import annotations
 
-from typing import Callable
+from typing import Any, Callable
 
 import numpy as np
 
@@ -147,7 +147,7 @@ class OpenCVTracker(Tracker):
         self.kind = kind
         self.seed = int(seed)
         self.name = f"opencv-{kind}"
-        self._impl = None
+        self._impl: Any = None  # the cv2 tracker object, made by init
         self._legacy = KINDS[kind][1]
         self._box: Box | None = None
 

@@ -40,14 +40,14 @@ class Sequence(ImageFolderSource):
 
     def __init__(self, name: str, frames: Iterable[str | os.PathLike], ground_truth,
                  attributes: Iterable[str] = frozenset()) -> None:
-        frames = tuple(Path(f) for f in frames)
-        if not frames:
+        files = tuple(Path(f) for f in frames)
+        if not files:
             raise DatasetError(f"sequence {name}: no frames")
         gt = np.array(ground_truth, dtype=float).reshape(-1, 4)
-        if len(gt) != len(frames):
-            raise DatasetError(f"sequence {name}: {len(gt)} ground-truth boxes for {len(frames)} frames")
+        if len(gt) != len(files):
+            raise DatasetError(f"sequence {name}: {len(gt)} ground-truth boxes for {len(files)} frames")
         gt.setflags(write=False)
-        super().__init__(frames[0].parent, frames, name=name, ground_truth=gt, expand_gray=True)
+        super().__init__(files[0].parent, files, name=name, ground_truth=gt, expand_gray=True)
         self.frames = self.files
         self.attributes = frozenset(attributes)
         self._frozen = True

@@ -69,7 +69,11 @@ def _palette(n: int) -> list[tuple[int, int, int]]:
     from matplotlib import colormaps
 
     base = [colormaps["tab10"](i)[:3] for i in range(10)] + [colormaps["tab20b"](i)[:3] for i in range(20)]
-    return [tuple(int(round(255 * c)) for c in base[i % len(base)]) for i in range(n)]
+    out = []
+    for i in range(n):
+        r, g, b = (int(round(255 * c)) for c in base[i % len(base)])
+        out.append((r, g, b))
+    return out
 
 
 def _hex(rgb) -> str:
@@ -207,9 +211,9 @@ def _sequence_section(report: Report, out: Path, runs, root, annotations, colors
         precs = [c.score.sequences[n].precision20 for c in report.columns]
         best_a, best_p = np.nanmax(aucs), np.nanmax(precs)
         cells = []
-        for a, p in zip(aucs, precs):
-            cells.append(_best_cell(a, best_a))
-            cells.append(_best_cell(p, best_p))
+        for auc, prec in zip(aucs, precs):
+            cells.append(_best_cell(auc, best_a))
+            cells.append(_best_cell(prec, best_p))
         rows.append(f'<tr><td class="l">{_e(n)}</td><td class="l">{attrs}</td>{first}{last}{"".join(cells)}</tr>')
     legend = "".join(
         f'<span><i class="sw" style="background:{_hex(rgb)}"></i>{_e(c.name)}</span>'

@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 import os
 from pathlib import Path
-from typing import Mapping
+from typing import Literal, Mapping
 
 import numpy as np
 
@@ -49,6 +49,7 @@ def plot_curves(
         ax.plot(xs, curve, ls, color=colors[i], linewidth=1.6, label=f"{name} [{score:.3f}]")
     ax.set_xlim(float(xs[0]), float(xs[-1]))
     ax.set_ylim(0.0, 1.0)
+    loc: Literal["lower left", "lower right"]
     if kind == "success":
         ax.set_xlabel("Overlap threshold")
         ax.set_ylabel("Success rate")

@@ -55,7 +55,7 @@ import time
 import traceback
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Iterator, Mapping
+from typing import Any, Generator, Mapping
 
 from ..atomic import atomic_write_text
 from ..errors import CaftrackError, DatasetError, OutputError
@@ -255,7 +255,7 @@ def _init_worker() -> None:  # process-pool initializer
 # ----------------------------------------------------------------------------- executors
 
 
-def _iter_local(jobs: list[Job], workers: int) -> Iterator[tuple[Job, JobResult]]:
+def _iter_local(jobs: list[Job], workers: int) -> Generator[tuple[Job, JobResult], None, None]:
     if workers <= 1:
         for j in jobs:
             yield j, run_job(j)
@@ -277,7 +277,8 @@ def _iter_local(jobs: list[Job], workers: int) -> Iterator[tuple[Job, JobResult]
                 f.cancel()
 
 
-def _iter_dask(jobs: list[Job], workers: int, scheduler: str | None) -> Iterator[tuple[Job, JobResult]]:
+def _iter_dask(jobs: list[Job], workers: int,
+               scheduler: str | None) -> Generator[tuple[Job, JobResult], None, None]:
     from dask.distributed import Client, LocalCluster, as_completed
 
     cluster = None

@@ -23,14 +23,16 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
-from typing import Iterable
+from typing import Any, Iterable
 
 import numpy as np
 
+from ..boxes import as_box
 from ..errors import CaftrackError, DatasetError
+from ..interface import Tracker, TrackResult
 
 
-def _got10k():
+def _got10k() -> tuple[Any, Any]:
     try:
         import got10k.trackers  # noqa: F401
         from got10k.datasets import OTB
@@ -40,15 +42,18 @@ def _got10k():
     return OTB, ExperimentOTB
 
 
-def _base():
+def _base() -> Any:
     try:
-        from got10k.trackers import Tracker
+        from got10k.trackers import Tracker as Got10kBase
     except ImportError:  # pragma: no cover - the class below is only usable with got10k
         return object
-    return Tracker
+    return Got10kBase
 
 
-class Got10kTracker(_base()):
+_Base: Any = _base()
+
+
+class Got10kTracker(_Base):
     """A got10k tracker running caftrack's ``name`` (registry name or variant).
 
     ``seed`` and ``threads`` go to :func:`~caftrack.registry.make_tracker`; a fresh tracker is
@@ -63,8 +68,8 @@ class Got10kTracker(_base()):
         self.tracker_name = spec.name
         self.seed = int(seed)
         self.threads = threads
-        self._tracker = None
-        self.last_result = None
+        self._tracker: Tracker | None = None
+        self.last_result: TrackResult | None = None
         # got10k names the results folder after .name; a CAF run is deterministic given its seed
         super().__init__(name=label or spec.name, is_deterministic=True)
 
@@ -82,7 +87,7 @@ class Got10kTracker(_base()):
         from ..registry import make_tracker
 
         self._tracker = make_tracker(self.tracker_name, seed=self.seed, threads=self.threads)
-        self._tracker.init(self.to_bgr(image), tuple(float(v) for v in box))
+        self._tracker.init(self.to_bgr(image), as_box(box))
 
     def update(self, image) -> np.ndarray:
         if self._tracker is None:
@@ -144,9 +149,9 @@ class Got10kOTBDataset:
 def experiment(dataset, result_dir: str | os.PathLike, report_dir: str | os.PathLike, version="local"):
     """got10k's ``ExperimentOTB`` (run loop, ``report()``, plots) over ``dataset`` (e.g. a
     :class:`Got10kOTBDataset`); folders ``result_dir/OTB<version>``, ``report_dir/OTB<version>``."""
-    _, ExperimentOTB = _got10k()
+    base: Any = _got10k()[1]
 
-    class DatasetExperimentOTB(ExperimentOTB):
+    class DatasetExperimentOTB(base):
         def __init__(self):  # replaces ExperimentOTB.__init__, which downloads
             self.dataset = dataset
             self.result_dir = os.path.join(str(result_dir), "OTB" + str(version))
@@ -185,13 +190,14 @@ def local_otb_experiment(
     Results go to ``result_dir/OTB<version>/<tracker>/`` (got10k's layout), reports to
     ``report_dir/OTB<version>/<tracker>/performance.json`` and its plots.
     """
-    OTB, ExperimentOTB = _got10k()
+    OTB, _ = _got10k()
+    base: Any = _got10k()[1]
     root = Path(root)
     if names is not None:
         names = list(names)
         root = link_otb_subset(root, names, Path(report_dir).parent / f"otb-subset-{'-'.join(names)[:80]}")
 
-    class LocalExperimentOTB(ExperimentOTB):
+    class LocalExperimentOTB(base):
         """ExperimentOTB whose dataset is got10k's OTB reader without the download."""
 
         def __init__(self):  # noqa: D401 - replaces ExperimentOTB.__init__, which downloads

@@ -81,7 +81,7 @@ def _log(msg: str) -> None:
     print(f"caftrack vot: {msg}", file=sys.stderr, flush=True)
 
 
-def _one_line(text: str) -> str:
+def _one_line(text: object) -> str:
     return " ".join(str(text).split())
 
 
@@ -202,7 +202,8 @@ def region_box(region) -> tuple[float, float, float, float]:
     import trax
 
     if isinstance(region, trax.Rectangle):
-        return tuple(float(v) for v in region.bounds())
+        x, y, w, h = (float(v) for v in region.bounds())
+        return (x, y, w, h)
     if isinstance(region, trax.Polygon):
         pts = np.array([region.get(i) for i in range(region.size())], dtype=float)
         x0, y0 = pts.min(axis=0)
@@ -234,9 +235,10 @@ def request_frame(images: dict) -> np.ndarray:
         if arr.ndim == 3:
             arr = cv2.cvtColor(arr, cv2.COLOR_RGB2BGR)  # TraX memory images are RGB
     elif isinstance(img, trax.BufferImage):
-        arr = cv2.imdecode(np.frombuffer(img.buffer(), np.uint8), cv2.IMREAD_COLOR)
-        if arr is None:
+        decoded = cv2.imdecode(np.frombuffer(img.buffer(), np.uint8), cv2.IMREAD_COLOR)
+        if decoded is None:
             raise FrameError("an encoded TraX image that cannot be decoded")
+        arr = decoded
     else:
         raise TraxRequestError(f"unsupported image {type(img).__name__} (caftrack takes path, memory or buffer)")
     if arr.ndim == 2:

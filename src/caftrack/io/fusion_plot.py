@@ -63,7 +63,7 @@ def plot_fusion_weights(
     from matplotlib.figure import Figure
 
     fr, wg, wd = _weights_from(log_rows_or_arrays)
-    fig = Figure(figsize=tuple(figsize), dpi=dpi)
+    fig = Figure(figsize=(float(figsize[0]), float(figsize[1])), dpi=dpi)
     FigureCanvasAgg(fig)
     ax = fig.add_subplot(1, 1, 1)
     ax.plot(fr, wg, color="black", linewidth=1.2, label="gray-image model")

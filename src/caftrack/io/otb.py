@@ -77,7 +77,7 @@ _TARGET = re.compile(r"^(?P<base>.+?)[-.](?P<k>\d)$")
 
 
 def _read_table(filename: str) -> list[dict[str, str]]:
-    text = resources.files("caftrack").joinpath("data", filename).read_text(encoding="utf-8")
+    text = (resources.files("caftrack") / "data" / filename).read_text(encoding="utf-8")
     return list(csv.DictReader(text.splitlines(), delimiter="\t"))
 
 

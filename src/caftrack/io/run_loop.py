@@ -169,7 +169,7 @@ def run_tracker(
         init_box: Box = validate_box(box, first.shape)
 
         try:
-            total = len(source)  # type: ignore[arg-type]
+            total = len(source)
         except TypeError:
             total = None
         if total is not None and max_frames is not None:

@@ -41,7 +41,7 @@ def _finite(v) -> bool:
         return False
 
 
-def _rect(img: np.ndarray, box: Sequence[float], color, thickness: int = 2) -> None:
+def _rect(img: np.ndarray, box: Sequence[float] | None, color, thickness: int = 2) -> None:
     if box is None or not all(_finite(v) for v in box):
         return
     x, y, w, h = (float(v) for v in box)
@@ -91,9 +91,10 @@ class AnnotatedVideoWriter:
             self.path.parent.mkdir(parents=True, exist_ok=True)
         except OSError as exc:
             raise FrameError(f"video {self.path} cannot be opened for writing: {exc.strerror or exc}") from None
-        self._writer = cv2.VideoWriter(str(self.path), cv2.VideoWriter_fourcc(*FOURCCS[suffix]), fps, (w, h), True)
-        if not self._writer.isOpened():
-            self._writer.release()
+        writer = cv2.VideoWriter(str(self.path), cv2.VideoWriter.fourcc(*FOURCCS[suffix]), fps, (w, h), True)
+        self._writer: cv2.VideoWriter | None = writer
+        if not writer.isOpened():
+            writer.release()
             self._writer = None
             raise FrameError(f"video {self.path} cannot be opened for writing (fourcc {FOURCCS[suffix]})")
 
@@ -127,7 +128,7 @@ class AnnotatedVideoWriter:
             ("gray", weight_gray, GRAY_MODEL_COLOR),
             ("grad", weight_gradient, GRADIENT_MODEL_COLOR),
         )):
-            if not _finite(wv):
+            if wv is None or not _finite(wv):
                 continue
             wv = float(wv)
             y = H - 26 + 14 * k
