@@ -245,35 +245,16 @@ def test_weights_not_safetensors(tmp_path, capfd):
     assert not out.exists() and not vid.exists()
 
 
-def _shipped_weights() -> Path | None:
+def test_real_tracker_end_to_end(tmp_path, capfd):
+    """The real CAFTracker with the weights shipped in the package (5 frames, 200 particles);
+    then the same run with ``--weights`` naming a copy of them gives the same boxes."""
+    import shutil
+
     from caftrack.weights import shipped_weights_path
 
-    p = shipped_weights_path()
-    return p if p.is_file() else None
-
-
-@pytest.fixture
-def caf_weights(tmp_path):
-    """``(args, trained)``: the shipped weights if present (``[]``, True), else untrained
-    auto-encoders saved to a temporary file (``["--weights", path]``, False), which still
-    exercise the whole real tracker, just not its accuracy."""
-    if _shipped_weights() is not None:
-        return [], True
-    import torch
-
-    from caftrack.autoencoder import CHANNELS, DeepAutoEncoder
-    from caftrack.weights import save_autoencoders
-
-    torch.manual_seed(0)
-    path = save_autoencoders(tmp_path / "untrained.safetensors", {c: DeepAutoEncoder() for c in CHANNELS})
-    return ["--weights", path], False
-
-
-def test_real_tracker_end_to_end(tmp_path, capfd, caf_weights):
-    weights_args, trained = caf_weights
     out, log, vid = tmp_path / "b.txt", tmp_path / "f.csv", tmp_path / "v.mp4"
     code, so, err = run(["track", CLIP, "--frames", 5, "--particles", 200, "--out", out, "--log", log,
-                         "--video", vid, *weights_args], capfd)
+                         "--video", vid], capfd)
     assert code == 0, err
     res = read_boxes(out)
     assert res.shape == (5, 4) and np.isfinite(res).all()
@@ -284,9 +265,13 @@ def test_real_tracker_end_to_end(tmp_path, capfd, caf_weights):
         assert 0 <= r.weight_gray <= 1 and r.weight_gray + r.weight_gradient == pytest.approx(1, abs=1e-4)
         assert r.seconds > 0
     assert video_frames(vid) == 5
-    assert "mean IoU" in so
-    if trained:  # a smoke test: the car moves only a few px in 5 frames, so this says the tracker has not lost it
-        assert float(so.split("mean IoU ")[1][:5]) > 0.5
+    # a smoke test: the car moves only a few px in 5 frames, so this says the tracker has not lost it
+    assert float(so.split("mean IoU ")[1][:5]) > 0.5
+    weights = shutil.copy(shipped_weights_path(), tmp_path / "mine.safetensors")
+    out2 = tmp_path / "b2.txt"
+    code, _, err = run(["track", CLIP, "--frames", 3, "--particles", 200, "--out", out2, "--weights", weights], capfd)
+    assert code == 0, err
+    assert out2.read_text().splitlines() == out.read_text().splitlines()[:3]
 
 
 def test_demo_script_writes_its_four_outputs(tmp_path, monkeypatch, capfd):

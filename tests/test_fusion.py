@@ -1,6 +1,5 @@
 """Eq. (1)-(5) and (8) against hand-computed values (paper III.B)."""
 
-import math
 
 import pytest
 import torch
@@ -83,7 +82,6 @@ def test_fixed_rules():
     assert fixed_weights("average").tolist() == [0.5, 0.5]
     assert fixed_weights("gray").tolist() == [1.0, 0.0]
     assert fixed_weights("gradient").tolist() == [0.0, 1.0]
-    assert math.isclose(float(fixed_weights("average").sum()), 1.0)
 
 
 def test_eq4_distance_factor_with_three_classifiers():

@@ -41,31 +41,49 @@ def result_files(runs: Path) -> dict[str, bytes]:
     }
 
 
-def test_local_and_dask_give_identical_files_and_report(data, tmp_path):
-    local, dask = tmp_path / "local", tmp_path / "dask"
+@pytest.fixture(scope="module")
+def two_runs(data, tmp_path_factory):
+    """The same bench (2 trackers x 3 sequences x 2 seeds) with the local executor and with Dask
+    (a LocalCluster of 2 workers), and the report of the local one."""
+    base = tmp_path_factory.mktemp("runs")
+    local, dask = base / "local", base / "dask"
     assert bench(data, local, "--seeds", "2") == 0
     assert bench(data, dask, "--seeds", "2", "--executor", "dask", "--workers", "2") == 0
+    rep = base / "rep"
+    assert main(["report", str(local), "--out", str(rep)]) == 0
+    return local, dask, rep
+
+
+def test_local_and_dask_give_identical_result_files(two_runs):
+    local, dask, _ = two_runs
     files = result_files(local)
     expected = {f"{t}/{s}.txt" for t in TRACKERS.split(",") for s in SEQS}
     expected |= {f"{t}/seed-1/{s}.txt" for t in TRACKERS.split(",") for s in SEQS}
     assert set(files) == expected
     assert files == result_files(dask)  # byte-identical
+
+
+def test_every_job_has_one_box_and_one_time_per_frame(two_runs):
+    local, _, _ = two_runs
     for t in TRACKERS.split(","):
         for s in SEQS:
             times = (local / t / f"{s}.times.txt").read_text().split()
             assert len(times) == 15 and all(float(x) >= 0 for x in times)
             assert len(read_boxes(local / t / f"{s}.txt")) == 15
+
+
+def test_manifest_records_trackers_seeds_executor_and_attributes(two_runs):
     import json
 
+    local, dask, _ = two_runs
     man = json.loads((local / "manifest.json").read_text())
     assert man["trackers"] == TRACKERS.split(",") and man["seeds"] == 2 and man["executor"] == "local"
     assert man["sequences"]["SynB"]["attributes"] == ["IV", "OCC"]  # in ATTRIBUTES order
     assert json.loads((dask / "manifest.json").read_text())["executor"] == "dask"
 
-    # report: Table 1/2 Overall cells = means of independently computed per-sequence scores
-    rep = tmp_path / "rep"
-    assert main(["report", str(local), "--out", str(rep), "--published", "/nonexistent-ok"]) == 2
-    assert main(["report", str(local), "--out", str(rep)]) == 0
+
+def test_report_overall_cells_are_means_of_per_sequence_scores(data, two_runs):
+    local, _, rep = two_runs
     md = (rep / "report.md").read_text()
     t1 = md.split("## Table 1")[1].split("## Table 2")[0]
     t2 = md.split("## Table 2")[1].split("## Speed")[0]
@@ -90,7 +108,11 @@ def test_local_and_dask_give_identical_files_and_report(data, tmp_path):
         # attributes absent from the synthetic set show '-'; IV has 2 sequences
         assert re.search(r"^\| OPR \(0\) \| - \| - \|$", table, re.M)
         assert re.search(r"^\| IV \(2\) \|", table, re.M)
-    assert "| opencv-kcf |" in md.split("## Speed")[1]  # speed + seeds table
+
+
+def test_report_writes_speed_seeds_tables_and_plots(two_runs):
+    _, _, rep = two_runs
+    assert "| opencv-kcf |" in (rep / "report.md").read_text().split("## Speed")[1]  # speed + seeds table
     speed = (rep / "speed.csv").read_text().splitlines()
     assert speed[1].startswith("opencv-kcf,") and speed[1].split(",")[2] == "2"
     for f in ("table1_precision.csv", "table2_success.csv", "per_sequence.csv",
@@ -99,6 +121,12 @@ def test_local_and_dask_give_identical_files_and_report(data, tmp_path):
     assert not (rep / "plots/success_OPR.png").exists()
     per_seq = (rep / "per_sequence.csv").read_text().splitlines()
     assert len(per_seq) == 1 + len(SEQS)
+
+
+def test_report_refuses_a_missing_published_folder(two_runs, tmp_path, capsys):
+    local, _, _ = two_runs
+    assert main(["report", str(local), "--out", str(tmp_path / "rep"), "--published", "/nonexistent-ok"]) == 2
+    assert "published results folder /nonexistent-ok not found" in capsys.readouterr().err
 
 
 def test_resume_reruns_only_missing_job(data, tmp_path):

@@ -10,14 +10,14 @@ from caftrack.bench.datasets import Sequence
 from caftrack.bench.scoring import (
     PRECISION_THRESHOLDS,
     SUCCESS_THRESHOLDS,
-    TrackerScore,
+    Metric,
     score_results_dir,
     score_sequence,
     score_tracker_boxes,
 )
 from caftrack.cli import main
-from caftrack.errors import AnnotationError, DatasetError
-from caftrack.io.results import write_boxes
+from caftrack.errors import AnnotationError, CaftrackError, DatasetError
+from caftrack.io.results import read_boxes, write_boxes
 
 BOX = (0.0, 0.0, 10.0, 10.0)
 
@@ -126,7 +126,12 @@ def test_overall_and_attribute_curves_are_means_of_sequences():
     assert counts["IV"] == 2 and counts["OCC"] == 1 and counts["LR"] == 0
     with pytest.raises(DatasetError):
         ts.attribute("XX")
-    assert isinstance(ts, TrackerScore)
+    # the metric switch: AUC or precision at 20 px, and nothing else
+    assert o.score(Metric.AUC) == o.score("auc") == o.auc
+    assert o.score(Metric.PRECISION) == o.score("precision") == o.precision20 == 0.75
+    assert ts.sequences["B"].score("auc") == ts.sequences["B"].auc
+    with pytest.raises(CaftrackError, match="unknown metric 'p20'; valid: auc, precision"):
+        o.score("p20")
 
 
 def test_score_tracker_boxes_requires_matching_names():
@@ -217,3 +222,21 @@ def test_cli_score_bad_input_exits_2_with_one_line(bench, capsys):
     rc = main(["score", str(lonely)])
     err = capsys.readouterr().err
     assert rc == 2 and "--annotations" in err and len(err.strip().splitlines()) == 1
+
+
+def test_score_and_report_find_the_same_results_files(bench, tmp_path):
+    """One results-file lookup (caftrack.bench.formats.find_results_file): a published folder
+    whose file names differ in case is scored by ``score`` and by ``report`` alike."""
+    from caftrack.bench.report import ColumnKind, build_report
+
+    pub = tmp_path / "published" / "Lower"
+    pub.mkdir(parents=True)
+    tiger = read_boxes(bench / "results" / "Trk" / "Tiger1.txt")
+    write_boxes(pub / "tiger1.txt", tiger + [2.0, 0.0, 0.0, 0.0])
+    runs = tmp_path / "runs"
+    write_boxes(runs / "Trk" / "Tiger1.txt", tiger)
+    scored = score_results_dir(pub, bench / "annotations", subset="Tiger1")
+    rep = build_report(runs, published=[tmp_path / "published"], annotations=bench / "annotations")
+    assert [(c.name, c.kind) for c in rep.columns] == [("Trk", ColumnKind.RUN), ("Lower", ColumnKind.PUBLISHED)]
+    assert rep.columns[1].score.overall().auc == scored.overall().auc < rep.columns[0].score.overall().auc
+    assert rep.columns[1].value(Metric.PRECISION, "Overall") == (scored.overall().precision20, 1)

@@ -1,5 +1,5 @@
 """Baseline trackers compared with CAF (paper Tables 1-2, Figs. 4-5): OpenCV's implementations."""
 
-from .opencv import DISPLAY, KINDS, OpenCVTracker
+from .opencv import KINDS, OpenCVTracker
 
-__all__ = ["OpenCVTracker", "KINDS", "DISPLAY"]
+__all__ = ["OpenCVTracker", "KINDS"]

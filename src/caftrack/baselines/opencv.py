@@ -99,19 +99,6 @@ KINDS: dict[str, tuple[Callable, bool, str]] = {
 #: filter is trained on frame 1 and detection starts on frame 2, as in the KCF/CSK papers.
 PRIME_ON_FIRST_FRAME = frozenset({"kcf", "csk", "mosse"})
 
-#: paper-style display names
-DISPLAY = {
-    "tld": "TLD",
-    "mil": "MIL",
-    "boosting": "OAB",
-    "kcf": "KCF",
-    "csk": "CSK",
-    "mosse": "MOSSE",
-    "medianflow": "MedianFlow",
-    "csrt": "CSRT",
-}
-
-
 def _as_bgr(frame: np.ndarray) -> np.ndarray:
     frame = np.asarray(frame)
     if frame.dtype != np.uint8:
