@@ -18,8 +18,6 @@ import sys
 import time
 from pathlib import Path
 
-import pytest
-
 from caftrack.cli import main
 from test_bench_resume import boxes_files
 
@@ -44,8 +42,7 @@ def _hidden(cmd: list[str], hide: Path) -> list[str]:
 
 
 def test_workers_return_results_and_the_client_writes_them(tmp_path):
-    pytest.importorskip("distributed")
-    from dask.distributed import Client
+    from dask.distributed import Client  # dask[distributed] is a dependency: no skip
 
     data = write_dataset(tmp_path / "data", n_frames=15)
     client_dir, worker_dir = tmp_path / "client", tmp_path / "worker"

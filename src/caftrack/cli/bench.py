@@ -1,8 +1,8 @@
 """``caftrack bench``: run trackers over OTB sequences (one-pass evaluation), resumable.
 
 Produces the raw results behind the paper's Tables 1-2 / Figs. 4-5; score and lay them out
-with ``caftrack report RUNS``. Run layout, executors and the Dask/SLURM recipe:
-:mod:`caftrack.bench.runner`.
+with ``caftrack report RUNS``. Run folder layout: :mod:`caftrack.bench.layout`; jobs, executors
+and the Dask/SLURM recipe: :mod:`caftrack.bench.runner`.
 """
 
 from __future__ import annotations
