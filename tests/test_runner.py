@@ -223,3 +223,26 @@ def test_caf_run_logs_fusion_weights(data, tmp_path, monkeypatch):
     assert main(["report", str(runs), "--root", str(data), "--out", str(rep), "--fusion-seqs", "SynA",
                  "--no-plots"]) == 0
     assert (rep / "fusion" / "caf_SynA.png").stat().st_size > 0
+
+
+def test_a_bench_job_and_caftrack_track_give_the_same_boxes(data, tmp_path):
+    """One tracking loop: a benchmark job (run_job) and ``caftrack track`` on the same sequence
+    write the same results file, and the job result says what it ran."""
+    from caftrack.bench.datasets import load_otb_sequence
+    from caftrack.bench.runner import Job, JobResult, run_job
+
+    seq = load_otb_sequence(data, "SynA", attributes=None)
+    r = run_job(Job("opencv-kcf", seq, 0, str(tmp_path / "runs"), stream=False))
+    assert isinstance(r, JobResult) and r.ok, r.traceback
+    assert (r.key, r.frames, r.log) == ("opencv-kcf/SynA/seed-0", 15, None)
+    assert len(r.times.split()) == 15 and not (tmp_path / "runs").exists()  # Dask-style: nothing written
+    out = tmp_path / "track.txt"
+    assert main(["track", str(data / "SynA"), "--tracker", "opencv-kcf", "--out", str(out)]) == 0
+    assert out.read_text() == r.boxes
+    # a frame that cannot be read fails the job (ok=False, traceback) and, streaming, leaves the
+    # boxes tracked before it in the partial file
+    broken = type(seq)("SynA", seq.frames[:2] + (tmp_path / "missing.jpg",), seq.ground_truth[:3])
+    bad = run_job(Job("opencv-kcf", broken, 0, str(tmp_path / "runs")))
+    assert not bad.ok and "FrameError" in bad.traceback and "missing.jpg" in bad.traceback
+    assert bad.boxes is None and bad.key == "opencv-kcf/SynA/seed-0"
+    assert (tmp_path / "runs" / "opencv-kcf" / ".SynA.txt.partial").read_text() == "".join(r.boxes.splitlines(True)[:2])

@@ -81,6 +81,12 @@ def _read_table(filename: str) -> list[dict[str, str]]:
     return list(csv.DictReader(text.splitlines(), delimiter="\t"))
 
 
+def _flags(rows: Iterable[Mapping[str, str]]) -> dict[str, frozenset[str]]:
+    """``sequence<TAB>IV<TAB>OPR ...`` rows (1 = flagged) as ``name -> frozenset of codes``: the
+    one reader of attribute tables, shipped or a user's."""
+    return {r["sequence"]: frozenset(a for a in ATTRIBUTES if str(r.get(a, "0")).strip() == "1") for r in rows}
+
+
 @lru_cache(maxsize=None)
 def otb2013_frames() -> dict[str, tuple[int, int, int]]:
     """``name -> (start_frame, end_frame, ope_start_frame)`` for the 51 OTB-2013 targets.
@@ -102,10 +108,7 @@ def attributes_table(which: str = "otb2013") -> dict[str, frozenset[str]]:
     """
     if which not in TABLES:
         raise DatasetError(f"unknown attribute table {which!r}; expected otb2013 or otb100")
-    return {
-        r["sequence"]: frozenset(a for a in ATTRIBUTES if r[a].strip() == "1")
-        for r in _read_table(f"attributes_{which}.tsv")
-    }
+    return _flags(_read_table(f"attributes_{which}.tsv"))
 
 
 def read_attribute_tsv(path: str | os.PathLike) -> dict[str, frozenset[str]]:
@@ -119,9 +122,7 @@ def read_attribute_tsv(path: str | os.PathLike) -> dict[str, frozenset[str]]:
     rows = list(csv.DictReader(lines, delimiter="\t"))
     if not rows or "sequence" not in rows[0]:
         raise DatasetError(f"attribute table {path} needs a header 'sequence<TAB>IV<TAB>...'")
-    return {
-        r["sequence"]: frozenset(a for a in ATTRIBUTES if str(r.get(a, "0")).strip() == "1") for r in rows
-    }
+    return _flags(rows)
 
 
 def resolve_attributes(spec: str | None) -> AttributeSpec:
