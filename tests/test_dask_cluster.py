@@ -18,12 +18,10 @@ import sys
 import time
 from pathlib import Path
 
-import pytest
-
 from caftrack.cli import main
+from test_bench_resume import boxes_files
 
 from synthetic import write_dataset
-from test_bench_resume import boxes_files
 
 TRACKERS = "opencv-kcf,opencv-mosse"
 SEQS = "SynA,SynB,SynC"
@@ -44,8 +42,7 @@ def _hidden(cmd: list[str], hide: Path) -> list[str]:
 
 
 def test_workers_return_results_and_the_client_writes_them(tmp_path):
-    pytest.importorskip("distributed")
-    from dask.distributed import Client
+    from dask.distributed import Client  # dask[distributed] is a dependency: no skip
 
     data = write_dataset(tmp_path / "data", n_frames=15)
     client_dir, worker_dir = tmp_path / "client", tmp_path / "worker"
@@ -100,5 +97,6 @@ def test_workers_return_results_and_the_client_writes_them(tmp_path):
         for s in SEQS.split(","):
             rec = json.loads((runs / t / "seed-1" / f"{s}.job.json").read_text())
             assert rec["fingerprint"]["sequence"]["name"] == s and rec["frames"] == 15
-    left = [p for p in worker_dir.rglob("*") if p.suffix in (".txt", ".csv", ".partial") or p.name.endswith(".job.json")]
+    left = [p for p in worker_dir.rglob("*")
+            if p.suffix in (".txt", ".csv", ".partial") or p.name.endswith(".job.json")]
     assert left == []  # the workers wrote no results of their own

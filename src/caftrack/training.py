@@ -35,13 +35,13 @@ import torch
 from safetensors.torch import load_file
 
 from . import features, training_data
-from .autoencoder import CHANNELS, LAYERS, DeepAutoEncoder
+from .atomic import atomic_write_text
+from .autoencoder import LAYERS, DeepAutoEncoder
+from .channels import CHANNELS, Channel
 from .errors import CaftrackError, OutputError, TrainingError
-from .io.atomic import atomic_write_text
 from .seeds import check_seed
 from .sgd import weight_decay_sgd
 from .weights import save_autoencoders, save_tensors
-
 
 #: TrainConfig field -> the ``caftrack train`` option that sets it (for messages)
 OPTIONS = {"epochs": "--epochs", "batch_size": "--batch-size", "learning_rate": "--lr",
@@ -61,7 +61,7 @@ class TrainConfig:
     crop_min: float = 0.75  # gap: augmentation crop side, fraction of 32 px
     holdout: int = 1000  # images set aside to measure reconstruction error
     seed: int = 0
-    channels: tuple[str, ...] = CHANNELS
+    channels: tuple[Channel, ...] = CHANNELS
     schedule: str = "layerwise"  # gap: greedy layer-wise (DLT/DeepLearnToolbox SAE) or end-to-end
     #: torch threads per channel. Float sums depend on the thread count, and sigmoid training
     #: at learning rate 1 amplifies a last-bit difference into different weights, so the count
@@ -98,6 +98,7 @@ class TrainConfig:
         for c in self.channels:
             if c not in CHANNELS:
                 raise TrainingError(f"unknown channel {c!r}; choose from {', '.join(CHANNELS)}")
+        object.__setattr__(self, "channels", tuple(Channel(c) for c in self.channels))
         if self.schedule not in SCHEDULES:
             raise TrainingError(f"unknown training schedule {self.schedule!r}; choose {' or '.join(SCHEDULES)}")
 
@@ -209,7 +210,9 @@ def train_channel(x: torch.Tensor, cfg: TrainConfig, channel: str, out_dir: Path
     seed = cfg.seed * 7919 + CHANNELS.index(channel)
     model = DeepAutoEncoder(LAYERS, generator=torch.Generator().manual_seed(seed))
     stages = stage_modules(model, cfg.schedule)
-    start_stage, start_epoch, losses, momentum = 0, 0, [[] for _ in stages], {}
+    start_stage, start_epoch = 0, 0
+    losses: list[list[float]] = [[] for _ in stages]
+    momentum: dict[int, torch.Tensor] = {}
     ckpt = _checkpoint_path(out_dir, channel) if out_dir is not None else None
     if resume and ckpt is not None and ckpt.exists():
         start_stage, start_epoch, losses, momentum = load_checkpoint(ckpt, model, digest)
@@ -259,7 +262,8 @@ def train_channel(x: torch.Tensor, cfg: TrainConfig, channel: str, out_dir: Path
     return model, losses
 
 
-def prepare_views(images: str | Path, cfg: TrainConfig, prefix: str | None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def prepare_views(images: str | Path, cfg: TrainConfig,
+                  prefix: str | None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(all images, held-out images, training views), all derived from ``cfg.seed``."""
     gray_all = training_data.load_gray_images(images, prefix)
     rng = np.random.default_rng(cfg.seed)

@@ -28,13 +28,13 @@ frame (gray is replicated, which is lossless for those that convert back to gray
 
 from __future__ import annotations
 
-from typing import Callable
+from typing import Any, Callable
 
 import numpy as np
 
 from ..boxes import Box, validate_box
 from ..errors import CaftrackError, FrameError
-from ..interface import TrackResult, Tracker
+from ..interface import Tracker, TrackResult
 
 
 def _cv2():
@@ -99,19 +99,6 @@ KINDS: dict[str, tuple[Callable, bool, str]] = {
 #: filter is trained on frame 1 and detection starts on frame 2, as in the KCF/CSK papers.
 PRIME_ON_FIRST_FRAME = frozenset({"kcf", "csk", "mosse"})
 
-#: paper-style display names
-DISPLAY = {
-    "tld": "TLD",
-    "mil": "MIL",
-    "boosting": "OAB",
-    "kcf": "KCF",
-    "csk": "CSK",
-    "mosse": "MOSSE",
-    "medianflow": "MedianFlow",
-    "csrt": "CSRT",
-}
-
-
 def _as_bgr(frame: np.ndarray) -> np.ndarray:
     frame = np.asarray(frame)
     if frame.dtype != np.uint8:
@@ -147,7 +134,7 @@ class OpenCVTracker(Tracker):
         self.kind = kind
         self.seed = int(seed)
         self.name = f"opencv-{kind}"
-        self._impl = None
+        self._impl: Any = None  # the cv2 tracker object, made by init
         self._legacy = KINDS[kind][1]
         self._box: Box | None = None
 

@@ -27,10 +27,14 @@ from typing import Sequence as Seq
 
 import numpy as np
 
+from ..atomic import atomic_write_text
 from ..errors import CaftrackError
-from ..io.atomic import atomic_write_text
-from .datasets import ATTRIBUTE_NAMES, ATTRIBUTES
-from .report import ROWS, NDIGITS, Report, _seed_stats, rank_scores
+from ..io.otb import ATTRIBUTE_NAMES, ATTRIBUTES
+from .datasets import Sequence, load_otb_sequence
+from .formats import find_results_file
+from .layout import JobFiles, data_folders, read_manifest
+from .report import NDIGITS, ROWS, ColumnKind, Report, _seed_stats, rank_scores
+from .scoring import Metric
 
 THUMB_WIDTH = 320
 
@@ -51,7 +55,8 @@ td strong { color: #000; }
 figcaption { font-size: 12px; color: #555; text-align: center; }
 .thumb { display: block; border: 1px solid #ccc; }
 .legend span { display: inline-block; margin: 2px 10px 2px 0; font-size: 13px; }
-.sw { display: inline-block; width: 12px; height: 12px; margin-right: 4px; vertical-align: -1px; border: 1px solid #555; }
+.sw { display: inline-block; width: 12px; height: 12px; margin-right: 4px; vertical-align: -1px;
+      border: 1px solid #555; }
 """
 
 
@@ -64,7 +69,11 @@ def _palette(n: int) -> list[tuple[int, int, int]]:
     from matplotlib import colormaps
 
     base = [colormaps["tab10"](i)[:3] for i in range(10)] + [colormaps["tab20b"](i)[:3] for i in range(20)]
-    return [tuple(int(round(255 * c)) for c in base[i % len(base)]) for i in range(n)]
+    out = []
+    for i in range(n):
+        r, g, b = (int(round(255 * c)) for c in base[i % len(base)])
+        out.append((r, g, b))
+    return out
 
 
 def _hex(rgb) -> str:
@@ -89,7 +98,7 @@ def _score_cells(vals: Seq[float], ndigits: int = NDIGITS) -> list[str]:
     return out
 
 
-def _table(report: Report, metric: str) -> str:
+def _table(report: Report, metric: Metric) -> str:
     head = "".join(f"<th>{_e(c.name)}</th>" for c in report.columns)
     rows = []
     for row, n, vals in report.table(metric):
@@ -102,13 +111,14 @@ def _table(report: Report, metric: str) -> str:
 def _speed_table(report: Report) -> str:
     rows = []
     for c in report.columns:
-        if c.source != "run":
+        if c.kind is not ColumnKind.RUN:
             continue  # published results carry no timings and no seeds
         fps = "-" if math.isnan(c.fps) else f"{c.fps:.1f}"
         if c.seed_scores:
-            am, asd, k = _seed_stats(c, "auc")
-            pm, psd, _ = _seed_stats(c, "precision")
-            cells = [fps, str(k), f"{am:.3f}", f"{asd:.3f}" if k > 1 else "-", f"{pm:.3f}", f"{psd:.3f}" if k > 1 else "-"]
+            am, asd, k = _seed_stats(c, Metric.AUC)
+            pm, psd, _ = _seed_stats(c, Metric.PRECISION)
+            cells = [fps, str(k), f"{am:.3f}", f"{asd:.3f}" if k > 1 else "-",
+                     f"{pm:.3f}", f"{psd:.3f}" if k > 1 else "-"]
         else:
             cells = [fps, "-", "-", "-", "-", "-"]
         rows.append(f'<tr><td class="l">{_e(c.name)}</td>' + "".join(f"<td>{x}</td>" for x in cells) + "</tr>")
@@ -126,15 +136,11 @@ def _plot_figure(out: Path, fname: str, caption: str) -> str:
 # ----------------------------------------------------------------------------- sequences
 
 
-def _load_sequences(names, runs, root, annotations) -> dict:
+def _load_sequences(names, runs, root, annotations) -> dict[str, Sequence]:
     """``name -> Sequence`` for the names whose frames can be found (thumbnails); others left out."""
-    from .datasets import load_otb_sequence
-    from .runner import read_manifest
-
     manifest = read_manifest(runs) if runs is not None else {}
-    root = Path(root) if root else (Path(manifest["root"]) if manifest.get("root") else None)
-    ann = annotations or manifest.get("annotations")
-    out = {}
+    root, ann = data_folders(manifest, root, annotations)
+    out: dict[str, Sequence] = {}
     if root is None or not root.is_dir():
         return out
     for n in names:
@@ -143,14 +149,6 @@ def _load_sequences(names, runs, root, annotations) -> dict:
         except CaftrackError:
             continue
     return out
-
-
-def _column_results(col, runs, name: str) -> Path | None:
-    from .runner import results_path
-
-    if col.source == "run":
-        return results_path(Path(runs), col.name, name, 0) if runs is not None else None
-    return Path(col.source) / col.name.split(" (")[0] / f"{name}.txt"
 
 
 def _thumbnail(image: np.ndarray, boxes, out: Path) -> None:
@@ -176,6 +174,11 @@ def _thumbnail(image: np.ndarray, boxes, out: Path) -> None:
     os.replace(tmp, out)
 
 
+def _best_cell(v: float, best: float) -> str:
+    """A 3-decimal cell, bold when it equals ``best`` as printed."""
+    return f"<td><strong>{v:.3f}</strong></td>" if round(v, 3) == round(best, 3) else f"<td>{v:.3f}</td>"
+
+
 def _sequence_section(report: Report, out: Path, runs, root, annotations, colors) -> str:
     from ..io.results import read_boxes
 
@@ -194,8 +197,8 @@ def _sequence_section(report: Report, out: Path, runs, root, annotations, colors
                 _thumbnail(seq.read_frame(0), [(gt_first, (255, 255, 255), 2)], out / f1)
                 finals = []
                 for c, rgb in zip(report.columns, colors):
-                    p = _column_results(c, runs, n)
-                    if p is not None and p.is_file():
+                    p = find_results_file(c.folder, n)
+                    if p is not None:
                         b = read_boxes(p)
                         finals.append((b[-1] if len(b) else None, rgb, 1))
                 fl = f"thumbs/{n}_last.jpg"
@@ -208,12 +211,13 @@ def _sequence_section(report: Report, out: Path, runs, root, annotations, colors
         precs = [c.score.sequences[n].precision20 for c in report.columns]
         best_a, best_p = np.nanmax(aucs), np.nanmax(precs)
         cells = []
-        for a, p in zip(aucs, precs):
-            cells.append(f"<td><strong>{a:.3f}</strong></td>" if round(a, 3) == round(best_a, 3) else f"<td>{a:.3f}</td>")
-            cells.append(f"<td><strong>{p:.3f}</strong></td>" if round(p, 3) == round(best_p, 3) else f"<td>{p:.3f}</td>")
+        for auc, prec in zip(aucs, precs):
+            cells.append(_best_cell(auc, best_a))
+            cells.append(_best_cell(prec, best_p))
         rows.append(f'<tr><td class="l">{_e(n)}</td><td class="l">{attrs}</td>{first}{last}{"".join(cells)}</tr>')
     legend = "".join(
-        f'<span><i class="sw" style="background:{_hex(rgb)}"></i>{_e(c.name)}</span>' for c, rgb in zip(report.columns, colors)
+        f'<span><i class="sw" style="background:{_hex(rgb)}"></i>{_e(c.name)}</span>'
+        for c, rgb in zip(report.columns, colors)
     )
     legend += '<span><i class="sw" style="background:#fff"></i>ground truth</span>'
     return (
@@ -228,17 +232,16 @@ def _fusion_section(report: Report, out: Path, runs, fusion_seqs) -> str:
     from ..io.fusion_plot import plot_fusion_weights
     from ..io.track_log import read_track_log
     from ..registry import is_caf
-    from .runner import frames_log_path
 
     if runs is None:
         return '<p class="meta">No run folder: no per-frame logs.</p>'
     seqs = list(fusion_seqs) if fusion_seqs else list(report.sequences)
     figs = []
     for c in report.columns:
-        if c.source != "run" or not is_caf(c.name):
+        if c.kind is not ColumnKind.RUN or not is_caf(c.name):
             continue
         for s in seqs:
-            p = frames_log_path(Path(runs), c.name, s, 0)
+            p = JobFiles.of(runs, c.name, s, 0).log
             if not p.is_file():
                 continue
             rows = read_track_log(p)
@@ -297,9 +300,10 @@ def write_html(
         out, "plots/precision_Overall.png", "Precision plot, all sequences"
     )
     parts.append("<h2>Success and precision (Figs. 4-5)</h2>")
-    parts.append(f'<div class="plots">{overall}</div>' if overall else '<p class="meta">Plots not drawn (--no-plots).</p>')
-    parts += ["<h2>Table 1. Precision (at 20 px)</h2>", _table(report, "precision")]
-    parts += ["<h2>Table 2. Success rate (AUC)</h2>", _table(report, "auc")]
+    parts.append(f'<div class="plots">{overall}</div>' if overall
+                 else '<p class="meta">Plots not drawn (--no-plots).</p>')
+    parts += ["<h2>Table 1. Precision (at 20 px)</h2>", _table(report, Metric.PRECISION)]
+    parts += ["<h2>Table 2. Success rate (AUC)</h2>", _table(report, Metric.AUC)]
     parts += ["<h2>Speed and seeds</h2>", _speed_table(report)]
 
     pairs = []
@@ -312,7 +316,8 @@ def write_html(
             if pair:
                 pairs.append(f'<div class="pair">{pair}</div>')
     parts.append("<h2>Per attribute</h2>")
-    parts.append(f'<div class="plots">{"".join(pairs)}</div>' if pairs else '<p class="meta">No per-attribute plots.</p>')
+    parts.append(f'<div class="plots">{"".join(pairs)}</div>' if pairs
+                 else '<p class="meta">No per-attribute plots.</p>')
     parts += ["<h2>Per sequence</h2>", _sequence_section(report, out, runs, root, annotations, colors)]
     parts += ["<h2>Fusion weights of the CAF trackers (Fig. 7)</h2>", _fusion_section(report, out, runs, fusion_seqs)]
     parts.append("</body></html>")
