@@ -11,8 +11,9 @@ import math
 import torch
 from torch import nn
 
+from .channels import CHANNELS  # noqa: F401 - the two networks of III.A, re-exported
+
 LAYERS: tuple[int, ...] = (1024, 500, 100, 500, 1024)  # Fig. 2
-CHANNELS: tuple[str, str] = ("gray", "gradient")  # the two networks of III.A
 
 
 def _sigmoid_mlp(sizes: tuple[int, ...]) -> nn.Sequential:

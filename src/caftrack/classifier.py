@@ -22,7 +22,9 @@ class Classifier(nn.Module):
     def __init__(self, autoencoder: DeepAutoEncoder, generator: torch.Generator | None = None):
         super().__init__()
         self.encoder = copy.deepcopy(autoencoder.encoder)
-        width = self.encoder[-2].out_features
+        last = self.encoder[-2]
+        assert isinstance(last, nn.Linear)
+        width = last.out_features
         self.head = nn.Linear(width, 1)
         r = 4.0 * math.sqrt(6.0 / (width + 1))  # DeepLearnToolbox sigmoid initialisation
         with torch.no_grad():

@@ -45,6 +45,11 @@ def _inner_box(box_uv: np.ndarray, inner: float) -> np.ndarray:
     return np.stack([box_uv[:, 0] + d, box_uv[:, 1] + d, box_uv[:, 2] - d, box_uv[:, 3] - d], 1)
 
 
+def _span(first: float, last: float) -> slice:
+    """Rows or columns ``first .. last`` (inclusive, clipped at 0) as a slice."""
+    return slice(max(0, int(first)), max(0, int(last) + 1))
+
+
 class ColorModel:
     def __init__(self, color: bool, inner: float = 0.2):
         self.color = color
@@ -57,10 +62,10 @@ class ColorModel:
         h, w = bins.shape
         x0, y0, x1, y1 = _inner_box(box_uv[None], self.inner)[0]
         inner = np.zeros((h, w), bool)
-        inner[max(0, int(np.ceil(y0))):max(0, int(np.floor(y1)) + 1), max(0, int(np.ceil(x0))):max(0, int(np.floor(x1)) + 1)] = True
+        inner[_span(np.ceil(y0), np.floor(y1)), _span(np.ceil(x0), np.floor(x1))] = True  # pixels inside
         bx0, by0, bx1, by1 = box_uv
         outer = np.ones((h, w), bool)
-        outer[max(0, int(np.floor(by0))):max(0, int(np.ceil(by1)) + 1), max(0, int(np.floor(bx0))):max(0, int(np.ceil(bx1)) + 1)] = False
+        outer[_span(np.floor(by0), np.ceil(by1)), _span(np.floor(bx0), np.ceil(bx1))] = False  # all it touches
         fg = np.bincount(bins[inner], minlength=self.num_bins).astype(np.float64)
         bg = np.bincount(bins[outer], minlength=self.num_bins).astype(np.float64)
         return fg / max(fg.sum(), 1.0), bg / max(bg.sum(), 1.0)
@@ -68,8 +73,9 @@ class ColorModel:
     def learn(self, patch: np.ndarray, window: SearchWindow, box: tuple[float, float, float, float],
               rate: float = 1.0) -> None:
         """Histograms from the window ``patch`` with the target at the 0-based image ``box``."""
-        fg, bg = self._histograms(bin_indices(patch, self.color), self._box_to_template(window, np.asarray([box], float))[0])
-        if self.fg is None or rate >= 1.0:
+        corners = self._box_to_template(window, np.asarray([box], float))[0]
+        fg, bg = self._histograms(bin_indices(patch, self.color), corners)
+        if self.fg is None or self.bg is None or rate >= 1.0:
             self.fg, self.bg = fg, bg
         else:
             self.fg = (1 - rate) * self.fg + rate * fg
@@ -77,6 +83,8 @@ class ColorModel:
 
     def probability(self, patch: np.ndarray) -> np.ndarray:
         """``(H, W)`` per-pixel probability of belonging to the target."""
+        if self.fg is None or self.bg is None:
+            raise RuntimeError("learn() before probability()")
         bins = bin_indices(patch, self.color)
         f = self.fg[bins]
         b = self.bg[bins]

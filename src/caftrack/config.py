@@ -172,7 +172,8 @@ class CAFConfig:
         if self.fusion == "average" and len(self.classifiers) < 2:
             raise ConfigError("fusion='average' needs at least two classifiers")
         if self.seed_fraction and "dcf" not in self.classifiers:
-            raise ConfigError("seed_fraction > 0 seeds particles at the correlation filter's peak: add 'dcf' to classifiers")
+            raise ConfigError("seed_fraction > 0 seeds particles at the correlation filter's peak: "
+                              "add 'dcf' to classifiers")
         for name in ("relative_translation_std", "relative_scale_std", "relative_aspect_std", "velocity",
                      "seed_std", "update_gate", "dcf_learning_rate", "color_learning_rate", "scale_learning_rate"):
             if not getattr(self, name) >= 0:

@@ -70,7 +70,7 @@ class CorrelationFilter:
         xf = self._spectrum(patch)
         a = self.yf[..., None] * np.conj(xf)
         b = (xf * np.conj(xf)).real.sum(-1)
-        if self.a is None or rate >= 1.0:
+        if self.a is None or self.b is None or rate >= 1.0:
             self.a, self.b = a, b
         else:
             self.a = (1 - rate) * self.a + rate * a
@@ -78,7 +78,7 @@ class CorrelationFilter:
 
     def response(self, patch: np.ndarray) -> np.ndarray:
         """``(Hc, Wc)`` response to ``patch``, shifted so that zero displacement is at (Hc//2, Wc//2)."""
-        if self.a is None:
+        if self.a is None or self.b is None:
             raise RuntimeError("learn() before response()")
         zf = self._spectrum(patch)
         rf = (self.a * zf).sum(-1) / (self.b + self.lam)

@@ -21,6 +21,9 @@ import cv2
 import numpy as np
 import torch
 
+from .channels import Channel
+
+
 def to_gray(frame: np.ndarray) -> np.ndarray:
     """uint8 gray ``(H, W)`` or BGR ``(H, W, 3)`` frame -> float32 gray ``(H, W)`` in [0, 255]."""
     if frame.ndim == 2:
@@ -58,13 +61,16 @@ def normalize(vectors: torch.Tensor) -> torch.Tensor:
 
 
 def channel_features(gray_patches: torch.Tensor, channel: str) -> torch.Tensor:
-    """``(N, 32, 32)`` gray patches -> ``(N, 1024)`` rows of one channel: ``gray`` (III.A (1)) or ``gradient`` (III.A (2))."""
+    """``(N, 32, 32)`` gray patches -> ``(N, 1024)`` rows of one channel.
+
+    ``gray`` is III.A pre-processing (1), ``gradient`` is (2).
+    """
     if gray_patches.dim() != 3:
         raise ValueError(f"expected (N, H, W) patches, got shape {tuple(gray_patches.shape)}")
     g = gray_patches.to(torch.float32)
-    if channel == "gray":
+    if channel == Channel.GRAY:
         return normalize(g.reshape(g.shape[0], -1))
-    if channel == "gradient":
+    if channel == Channel.GRADIENT:
         return normalize(gradient_magnitude(g).reshape(g.shape[0], -1))
     raise ValueError(f"unknown channel {channel!r}")
 
@@ -74,4 +80,4 @@ def patch_features(gray_patches: torch.Tensor) -> tuple[torch.Tensor, torch.Tens
 
     Paper III.A pre-processing (1) and (2); rows are in row-major pixel order.
     """
-    return channel_features(gray_patches, "gray"), channel_features(gray_patches, "gradient")
+    return channel_features(gray_patches, Channel.GRAY), channel_features(gray_patches, Channel.GRADIENT)

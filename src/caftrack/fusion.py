@@ -24,13 +24,16 @@ from __future__ import annotations
 
 import torch
 
+from .channels import Channel
+
 
 def top_count(num_particles: int, fraction: float) -> int:
     """n = fraction x N, at least 2 so that Eq. (2)'s n - 1 is positive."""
     return max(2, min(num_particles, int(round(fraction * num_particles))))
 
 
-def state_mean_variance(states: torch.Tensor, confidence: torch.Tensor, fraction: float) -> tuple[torch.Tensor, torch.Tensor]:
+def state_mean_variance(states: torch.Tensor, confidence: torch.Tensor,
+                        fraction: float) -> tuple[torch.Tensor, torch.Tensor]:
     """Eq. (1) and (2) for one classifier: mean ``(6,)`` and scalar variance of its top particles."""
     n = top_count(states.shape[0], fraction)
     idx = torch.topk(confidence, n, sorted=False).indices
@@ -54,7 +57,7 @@ def adaptive_weights(states: torch.Tensor, confidences: torch.Tensor, fraction: 
 
 def fixed_weights(mode: str) -> torch.Tensor:
     """The non-adaptive rules: ``average`` (0.5, 0.5), ``gray`` (1, 0), ``gradient`` (0, 1)."""
-    table = {"average": (0.5, 0.5), "gray": (1.0, 0.0), "gradient": (0.0, 1.0)}
+    table = {"average": (0.5, 0.5), Channel.GRAY: (1.0, 0.0), Channel.GRADIENT: (0.0, 1.0)}
     return torch.tensor(table[mode], dtype=torch.float64)
 
 

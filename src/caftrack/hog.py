@@ -77,9 +77,8 @@ def fhog_batch(images: np.ndarray, cell: int = 4) -> np.ndarray:
     base = (cell_id * _BINS).ravel()
     idx = np.concatenate([base + b0.ravel(), base + b1.ravel()])
     wts = np.concatenate([(mag * (1 - w1)).ravel(), (mag * w1).ravel()])
-    hist = np.bincount(idx, weights=wts, minlength=bsz * hc * wc * _BINS)
-    hist = hist.astype(np.float32).reshape(bsz, hc, wc, _BINS)
-    return _normalise(hist)
+    counts = np.bincount(idx, weights=wts, minlength=bsz * hc * wc * _BINS)
+    return _normalise(counts.astype(np.float32).reshape(bsz, hc, wc, _BINS))
 
 
 def _normalise(hist: np.ndarray) -> np.ndarray:

@@ -18,7 +18,7 @@ import math
 
 import torch
 
-from .warping import SCALE, ASPECT
+from .warping import ASPECT, SCALE
 
 
 def target_size(state: torch.Tensor, patch: int = 32) -> float:

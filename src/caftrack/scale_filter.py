@@ -43,7 +43,7 @@ class ScaleFilter:
         xf = self._spectrum(frame, center, size)
         a = self.yf[:, None] * np.conj(xf)
         b = (xf * np.conj(xf)).real.sum(1)
-        if self.a is None or rate >= 1.0:
+        if self.a is None or self.b is None or rate >= 1.0:
             self.a, self.b = a, b
         else:
             self.a = (1 - rate) * self.a + rate * a
@@ -51,7 +51,7 @@ class ScaleFilter:
 
     def estimate(self, frame: np.ndarray, center, size) -> float:
         """Scale factor (about 1) that best explains the target of ``size`` at ``center``."""
-        if self.a is None:
+        if self.a is None or self.b is None:
             raise RuntimeError("learn() before estimate()")
         zf = self._spectrum(frame, center, size)
         r = np.fft.ifft((self.a * zf).sum(1) / (self.b + self.lam)).real

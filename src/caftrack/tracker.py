@@ -20,17 +20,15 @@ the DSST scale filter, a fixed aspect, and gated updates with a long-term memory
 
 from __future__ import annotations
 
-import math
 import time
 
 import numpy as np
 import torch
 
 from .boxes import Box, validate_box
+from .channels import CHANNELS
 from .classifier import Classifier
-from .color_model import ColorModel
 from .config import CAFConfig
-from .correlation_filter import CorrelationFilter
 from .errors import CaftrackError, FrameError
 from .features import channel_features, to_gray
 from .fusion import adaptive_weights, fixed_weights, fuse
@@ -38,16 +36,13 @@ from .interface import Tracker, TrackResult, check_frame
 from .motion import bound_aspect, seed_states, transition_std, velocity
 from .particle_filter import ParticleFilter
 from .samples import SamplePool, first_frame_positive_states, negative_patches
-from .scale_filter import ScaleFilter
-from .search_window import SearchWindow, window_around
-from .warping import ASPECT, SCALE, box_to_state, state_to_box, states_to_boxes, warp_patches
+from .warping import ASPECT, SCALE, box_to_state, state_to_box, warp_patches
 from .weights import load_autoencoders
+from .window_classifiers import Detection, WindowClassifiers
 
-#: the auto-encoder classifiers (paper III.B), by name
-AE_CHANNELS = ("gray", "gradient")
-CHANNEL_INDEX = {"gray": 0, "gradient": 1}
-#: rate of the running reference peak that maps the filter's response to [0, 1]
-DCF_REFERENCE_RATE = 0.05
+#: the auto-encoder classifiers (paper III.B), by name, and their rows in the paper's tracker
+AE_CHANNELS = CHANNELS
+CHANNEL_INDEX = {c: i for i, c in enumerate(CHANNELS)}
 
 
 def tracker_name(cfg: CAFConfig) -> str:
@@ -120,71 +115,6 @@ class CAFTracker(Tracker):
             return torch.full((conf.shape[0],), 1.0 / conf.shape[0], dtype=torch.float64)
         return fixed_weights(cfg.fusion)
 
-    # -- caf-plus parts --------------------------------------------------------------------
-    def _window(self, center, scale: float) -> SearchWindow:
-        """The search window around ``center`` for the target at ``scale`` x its first size."""
-        return window_around(center, (self._window0[0] * scale, self._window0[1] * scale), self._template)
-
-    def _init_plus(self, frame: np.ndarray, box: Box) -> None:
-        cfg = self.config
-        x, y, w, h = box
-        avg = (w + h) / 2
-        self._window0 = (w + cfg.dcf_padding * avg, h + cfg.dcf_padding * avg)
-        k = math.sqrt(cfg.dcf_template_area / (self._window0[0] * self._window0[1]))
-        c = cfg.dcf_cell
-        self._template = (max(4, int(round(self._window0[0] * k / c))) * c, max(4, int(round(self._window0[1] * k / c))) * c)
-        self._size0 = (w, h)
-        center = (x + (w - 1) / 2, y + (h - 1) / 2)
-        window = self._window(center, 1.0)
-        patch = window.cut(frame)
-        if "dcf" in self.config.classifiers:
-            kx, ky = window.scale
-            self._dcf = CorrelationFilter(self._template, (w * kx / c, h * ky / c), c, cfg.dcf_sigma_factor, cfg.dcf_lambda)
-            self._dcf.learn(patch)
-            self._dcf_reference_set = False
-        if "color" in self.config.classifiers:
-            self._color = ColorModel(color=frame.ndim == 3 and frame.shape[2] == 3 and not _is_gray(frame),
-                                     inner=cfg.color_inner)
-            self._color.learn(patch, window, box)
-        if cfg.scale_filter:
-            self._scale = ScaleFilter((w, h), cfg.scale_count, cfg.scale_step)
-            self._scale.learn(frame, center, (w, h))
-        self._drift = torch.zeros(6, dtype=torch.float64)
-
-    def _plus_detect(self, frame: np.ndarray, state: torch.Tensor) -> dict:
-        """Search window around the predicted centre; the filter's response and the colour map."""
-        scale = float(state[SCALE]) / float(self._state0[SCALE])
-        pred = (float(state[0] + self._drift[0]), float(state[1] + self._drift[1]))
-        window = self._window(pred, scale)
-        patch = window.cut(frame)
-        out: dict = {"window": window}
-        if self._dcf is not None:
-            out["response"] = self._dcf.response(patch)
-            out["peak"], out["peak_value"] = self._dcf.peak(out["response"], window)
-            if not self._dcf_reference_set:
-                self._dcf.reference = max(out["peak_value"], 1e-3)
-                self._dcf_reference_set = True
-        if self._color is not None:
-            out["probability"] = self._color.probability(patch)
-        return out
-
-    def _plus_learn(self, frame: np.ndarray, state: torch.Tensor, detection: dict) -> None:
-        """Blend the estimate's window into the filter, the histograms and the scale model."""
-        cfg = self.config
-        scale = float(state[SCALE]) / float(self._state0[SCALE])
-        center = (float(state[0]), float(state[1]))
-        window = self._window(center, scale)
-        box = state_to_box(state, cfg.patch_size)
-        patch = window.cut(frame)
-        if self._dcf is not None:
-            self._dcf.learn(patch, cfg.dcf_learning_rate)
-            self._dcf.reference += DCF_REFERENCE_RATE * (detection["peak_value"] - self._dcf.reference)
-            self._dcf.reference = max(self._dcf.reference, 1e-3)
-        if self._color is not None:
-            self._color.learn(patch, window, box, cfg.color_learning_rate)
-        if self._scale is not None:
-            self._scale.learn(frame, center, box[2:], cfg.scale_learning_rate)
-
     # -- Tracker interface ----------------------------------------------------------------
     def init(self, frame: np.ndarray, box: Box) -> None:
         """Fine-tune both classifiers on the first frame's samples (III.B) and start the filter."""
@@ -194,7 +124,8 @@ class CAFTracker(Tracker):
         self._frame_shape = tuple(frame.shape[:2])
         box = validate_box(box, frame.shape)
         self._gen = torch.Generator().manual_seed(int(cfg.seed))
-        self._classifiers = {ch: Classifier(self._autoencoders[ch], self._gen) for ch in AE_CHANNELS}
+        self._classifiers: dict[str, Classifier] = {
+            ch: Classifier(self._autoencoders[ch], self._gen) for ch in AE_CHANNELS}
         state = box_to_state(box, cfg.patch_size)
         pos = warp_patches(gray, first_frame_positive_states(state, cfg.init_positives), cfg.patch_size)
         neg = negative_patches(gray, state, cfg.init_negatives, self._gen, cfg.negative_spread,
@@ -206,10 +137,30 @@ class CAFTracker(Tracker):
         self._pf = ParticleFilter(state, cfg.num_particles, cfg.transition_std, self._gen, cfg.resample_every_frame)
         self._state0 = state.clone()
         self._estimate = state.clone()
-        self._dcf = self._color = self._scale = None
-        self._plus = any(c not in CHANNEL_INDEX for c in self._rows()) or cfg.scale_filter
-        if self._plus:
-            self._init_plus(_as_uint8(frame), box)
+        self._drift = torch.zeros(6, dtype=torch.float64)
+        self._window: WindowClassifiers | None = None
+        if any(c not in CHANNEL_INDEX for c in self._rows()) or cfg.scale_filter:
+            self._window = WindowClassifiers(cfg, _as_uint8(frame), box, state)
+
+    def _propagate(self, previous: torch.Tensor, detection: Detection | None) -> torch.Tensor:
+        """Importance sampling (III.C): resample, transition; caf-plus: size-relative noise,
+        velocity, seeds at the filter's peak, bounded aspect."""
+        cfg = self.config
+        std = drift = None
+        if cfg.relative_translation_std or cfg.relative_scale_std or cfg.relative_aspect_std:
+            std = transition_std(previous, cfg.relative_translation_std, cfg.relative_scale_std,
+                                 cfg.relative_aspect_std, cfg.patch_size)
+            std = std + torch.as_tensor(cfg.transition_std, dtype=torch.float64)
+        if cfg.velocity:
+            drift = self._drift
+        states = self._pf.propagate(std, drift) if (std is not None or drift is not None) else self._pf.propagate()
+        if cfg.seed_fraction and detection is not None and detection.peak is not None:
+            k = int(round(cfg.seed_fraction * cfg.num_particles))
+            states[:k] = seed_states(previous, tuple(detection.peak), k, cfg.seed_std, cfg.relative_scale_std,
+                                     self._gen, cfg.patch_size)
+        if cfg.aspect_bound:
+            bound_aspect(states, float(self._state0[ASPECT]), cfg.aspect_bound)
+        return states
 
     def update(self, frame: np.ndarray) -> TrackResult:
         """One step of Algorithm 1; returns the box, max fused confidence, fusion weights, update flag."""
@@ -220,33 +171,21 @@ class CAFTracker(Tracker):
         gray = self._gray(frame)
         frame = _as_uint8(frame)
         previous = self._estimate
-        detection = self._plus_detect(frame, previous) if self._plus else {}
+        window = self._window
+        detection = window.detect(frame, previous, self._drift) if window is not None else None
         t_detect = time.perf_counter()
-        std = drift = None
-        if cfg.relative_translation_std or cfg.relative_scale_std or cfg.relative_aspect_std:
-            std = transition_std(previous, cfg.relative_translation_std, cfg.relative_scale_std,
-                                 cfg.relative_aspect_std, cfg.patch_size) + torch.as_tensor(cfg.transition_std, dtype=torch.float64)
-        if cfg.velocity:
-            drift = self._drift
-        states = self._pf.propagate(std, drift) if (std is not None or drift is not None) else self._pf.propagate()
-        if cfg.seed_fraction and "peak" in detection:
-            k = int(round(cfg.seed_fraction * cfg.num_particles))
-            states[:k] = seed_states(previous, detection["peak"], k, cfg.seed_std, cfg.relative_scale_std, self._gen,
-                                     cfg.patch_size)
-        if cfg.aspect_bound:
-            bound_aspect(states, float(self._state0[ASPECT]), cfg.aspect_bound)
+        states = self._propagate(previous, detection)
         rows = self._rows()
         patches = warp_patches(gray, states, cfg.patch_size) if self._active() else None
         t1 = time.perf_counter()
         conf = torch.zeros((len(rows), states.shape[0]))
-        times = self._ae_confidences(patches, conf, rows) if patches is not None else {"features": 0.0, "forward": 0.0}
+        times = {"features": 0.0, "forward": 0.0}
+        if patches is not None:
+            times = self._ae_confidences(patches, conf, rows)
         t_cues = time.perf_counter()
-        if "dcf" in rows:
-            conf[rows.index("dcf")] = torch.from_numpy(
-                self._dcf.read(detection["response"], detection["window"], states[:, :2].numpy())).float()
-        if "color" in rows:
-            conf[rows.index("color")] = torch.from_numpy(
-                self._color.read(detection["probability"], detection["window"], states_to_boxes(states, cfg.patch_size).numpy())).float()
+        if window is not None and detection is not None:
+            for name, row in window.confidences(detection, states).items():
+                conf[rows.index(name)] = row
         times["cues"] = time.perf_counter() - t_cues
         t2 = time.perf_counter()
         weights = self._weights(states, conf)
@@ -255,46 +194,41 @@ class CAFTracker(Tracker):
         max_conf = float(fused.max())
         estimate = states[best].clone()
         t3 = time.perf_counter()
-        if self._scale is not None:
-            box_now = state_to_box(previous, cfg.patch_size)
-            factor = self._scale.estimate(frame, (float(estimate[0]), float(estimate[1])), box_now[2:])
-            estimate[SCALE] = _clamp_scale(float(previous[SCALE]) * factor, cfg.patch_size, self._frame_shape,
-                                           float(estimate[ASPECT]))
+        if window is not None and window.scale is not None:  # caf-plus: the DSST scale at the estimate
+            size = state_to_box(previous, cfg.patch_size)[2:]
+            factor = window.scale_factor(frame, (float(estimate[0]), float(estimate[1])), size)
+            estimate[SCALE] = _clamp_scale(float(previous[SCALE]) * factor, cfg.patch_size,
+                                           self._frame_shape, float(estimate[ASPECT]))
             self._pf.states[:, SCALE] = estimate[SCALE]
-        learn = max_conf >= cfg.update_gate
+        learn = max_conf >= cfg.update_gate  # caf-plus: no learning from a low-confidence frame
         if learn:
-            patch = patches[best] if self._scale is None and patches is not None else \
-                warp_patches(gray, estimate[None], cfg.patch_size)[0]
+            if patches is not None and (window is None or window.scale is None):
+                patch = patches[best]
+            else:
+                patch = warp_patches(gray, estimate[None], cfg.patch_size)[0]
             self._pool.add(patch.clone())  # a copy: a view would keep all N patches alive
         updated = learn and max_conf < cfg.update_threshold and bool(self._active())
         if updated:  # III.C: fine-tune both classifiers with positives and negatives from previous frames
             neg = negative_patches(gray, estimate, cfg.num_negatives, self._gen, cfg.negative_spread,
                                    cfg.negative_min_shift, cfg.patch_size, cfg.negative_scale_std)
             self._fine_tune(self._pool.positives(), neg, cfg.update_iterations, cfg.update_learning_rate)
-        if self._plus and learn:
-            self._plus_learn(frame, estimate, detection)
+        if window is not None and detection is not None and learn:
+            window.learn(frame, estimate, detection)
         if cfg.velocity:
             self._drift = velocity(previous, estimate, cfg.velocity)
-
         self._estimate = estimate
         t4 = time.perf_counter()
-        box = state_to_box(estimate, cfg.patch_size)
-        timings = {"detect": t_detect - t0, "warp": t1 - t_detect, **times, "fusion": t3 - t2, "update": t4 - t3, "total": t4 - t0}
-        info = {f"weight_{name}": float(weights[i]) for i, name in enumerate(rows)}
-        info.update(updated=bool(updated), timings=timings)
-
-        return TrackResult(box=box, confidence=max_conf, info=info)
+        timings = {"detect": t_detect - t0, "warp": t1 - t_detect, **times, "fusion": t3 - t2,
+                   "update": t4 - t3, "total": t4 - t0}
+        info: dict[str, object] = {f"weight_{name}": float(weights[i]) for i, name in enumerate(rows)}
+        info["updated"] = bool(updated)
+        info["timings"] = timings
+        return TrackResult(box=state_to_box(estimate, cfg.patch_size), confidence=max_conf, info=info)
 
 
 def _as_uint8(frame: np.ndarray) -> np.ndarray:
     """``(H, W)`` or ``(H, W, 3)`` uint8 view of a checked frame (a 1-channel frame squeezed)."""
     return frame[..., 0] if frame.ndim == 3 and frame.shape[2] == 1 else frame
-
-
-def _is_gray(frame: np.ndarray) -> bool:
-    """Whether a 3-channel frame holds a gray image (all channels equal, as OTB's gray JPEGs read as BGR)."""
-    sample = frame[:: max(1, frame.shape[0] // 32), :: max(1, frame.shape[1] // 32)]
-    return bool((sample[..., 0] == sample[..., 1]).all() and (sample[..., 1] == sample[..., 2]).all())
 
 
 def _clamp_scale(scale: float, patch: int, frame_shape, aspect: float) -> float:

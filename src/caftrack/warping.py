@@ -19,8 +19,7 @@ import functools
 import torch
 import torch.nn.functional as F
 
-from .boxes import Box
-
+from .boxes import Box, center
 
 #: column of each parameter in a state row
 CX, CY, SCALE, ROTATION, ASPECT, SKEW = range(6)
@@ -28,8 +27,9 @@ CX, CY, SCALE, ROTATION, ASPECT, SKEW = range(6)
 
 def box_to_state(box: Box, patch: int = 32) -> torch.Tensor:
     """0-based ``(x, y, w, h)`` box -> state ``(cx, cy, w/patch, 0, h/w, 0)`` (float64)."""
-    x, y, w, h = (float(v) for v in box)
-    return torch.tensor([x + (w - 1) / 2, y + (h - 1) / 2, w / patch, 0.0, h / w, 0.0], dtype=torch.float64)
+    _, _, w, h = (float(v) for v in box)
+    cx, cy = center(box)  # OTB's centre rule, boxes.centers
+    return torch.tensor([cx, cy, w / patch, 0.0, h / w, 0.0], dtype=torch.float64)
 
 
 def state_to_box(state: torch.Tensor, patch: int = 32) -> Box:
