@@ -26,7 +26,7 @@ def _rows(n=6):
 def test_header_and_zero_based_columns(tmp_path):
     p = write_track_log(tmp_path / "sub" / "log.csv", _rows(3))
     lines = p.read_text().splitlines()
-    assert lines[0] == "frame,x0,y0,w,h,confidence,weight_gray,weight_gradient,updated,seconds"
+    assert lines[0] == "frame,x0,y0,w,h,confidence,weight_gray,weight_gradient,updated,seconds,weight_dcf,weight_color"
     assert tuple(lines[0].split(",")) == COLUMNS
     # frame 1: the box as given (0-based, not shifted), no confidence / weights yet
     assert lines[1].split(",")[:6] == ["1", "69", "50", "107", "87", "nan"]
@@ -79,7 +79,7 @@ def test_malformed_logs(tmp_path):
     p.write_text("frame,x0,y0,w,h\n1,2,3,4,5\n")
     with pytest.raises(AnnotationError, match="bad.csv line 1: missing column"):
         read_track_log(p)
-    p.write_text(",".join(COLUMNS) + "\n1,2,3,4,5,nan,nan,nan,0,0.1\n2,2,x,4,5,nan,nan,nan,0,0.1\n")
+    p.write_text(",".join(COLUMNS) + "\n1,2,3,4,5,nan,nan,nan,0,0.1,nan,nan\n2,2,x,4,5,nan,nan,nan,0,0.1,nan,nan\n")
     with pytest.raises(AnnotationError, match="bad.csv line 3"):
         read_track_log(p)
     with pytest.raises(AnnotationError, match="cannot be read"):
@@ -114,3 +114,29 @@ def test_fusion_plot_other_inputs(tmp_path):
     _png_ok(plot_fusion_weights(log, tmp_path / "c.png"))
     with pytest.raises(ValueError, match="length"):
         plot_fusion_weights((np.arange(3), wg, wg), tmp_path / "d.png")
+
+
+def test_caf_plus_weights_round_trip_and_old_logs_still_read(tmp_path):
+    from caftrack.interface import TrackResult
+
+    res = TrackResult((1.0, 2.0, 3.0, 4.0), 0.7, {"weight_gray": 0.1, "weight_gradient": 0.2, "weight_dcf": 0.6,
+                                                   "weight_color": 0.1, "updated": True})
+    p = write_track_log(tmp_path / "plus.csv", [row_from_result(2, res, 0.01)])
+    (row,) = read_track_log(p)
+    assert (row.weight_gray, row.weight_gradient, row.weight_dcf, row.weight_color) == (0.1, 0.2, 0.6, 0.1)
+    old = tmp_path / "old.csv"  # the ten columns of logs written before caf-plus
+    old.write_text("frame,x0,y0,w,h,confidence,weight_gray,weight_gradient,updated,seconds\n"
+                   "2,1,2,3,4,0.7,0.4,0.6,1,0.01\n")
+    (row,) = read_track_log(old)
+    assert row.weight_gradient == 0.6 and math.isnan(row.weight_dcf) and math.isnan(row.weight_color)
+
+
+def test_fusion_plot_draws_the_weights_a_tracker_has(tmp_path):
+    from caftrack.io.fusion_plot import _weights_from, plot_fusion_weights
+
+    caf = [LogRow(i, 0, 0, 1, 1, weight_gray=0.4, weight_gradient=0.6) for i in range(1, 4)]
+    plus = [LogRow(i, 0, 0, 1, 1, weight_gray=0.1, weight_gradient=0.2, weight_dcf=0.6, weight_color=0.1)
+            for i in range(1, 4)]
+    assert list(_weights_from(caf)[1]) == ["weight_gray", "weight_gradient"]
+    assert list(_weights_from(plus)[1]) == ["weight_gray", "weight_gradient", "weight_dcf", "weight_color"]
+    _png_ok(plot_fusion_weights(plus, tmp_path / "plus.png"))

@@ -50,7 +50,6 @@ toolkit kills still leaves its boxes.
 
 from __future__ import annotations
 
-import csv
 import math
 import os
 import re
@@ -252,7 +251,7 @@ def reply_properties(result) -> dict[str, Any]:
     conf = float(getattr(result, "confidence", float("nan")))
     if math.isfinite(conf):
         props["confidence"] = f"{conf:.6g}"
-    for key in ("weight_gray", "weight_gradient"):
+    for key in ("weight_gray", "weight_gradient", "weight_dcf", "weight_color"):
         v = (result.info or {}).get(key)
         if v is not None and math.isfinite(float(v)):
             props[f"caftrack.{key}"] = f"{float(v):.6g}"
@@ -266,24 +265,20 @@ class _FrameLog:
         self._fh = None
         if path is None:
             return
-        from ..io.track_log import COLUMNS
+        from ..io.track_log import HEADER_LINE
 
         p = Path(path)
         p.parent.mkdir(parents=True, exist_ok=True)
         self._fh = open(p, "w", newline="", encoding="utf-8")
-        self._csv = csv.writer(self._fh, lineterminator="\n")
-        self._csv.writerow(COLUMNS)
+        self._fh.write(HEADER_LINE)
         self._fh.flush()
 
     def write(self, frame: int, result, seconds: float) -> None:
         if self._fh is None:
             return
-        from ..io.track_log import row_from_result
+        from ..io.track_log import format_log_line, row_from_result
 
-        r = row_from_result(frame, result, seconds)
-        f = lambda v: "nan" if math.isnan(v) else format(v, ".10g")  # noqa: E731
-        self._csv.writerow([r.frame, f(r.x), f(r.y), f(r.w), f(r.h), f(r.confidence), f(r.weight_gray),
-                            f(r.weight_gradient), int(r.updated), f(r.seconds)])
+        self._fh.write(format_log_line(row_from_result(frame, result, seconds)))
         self._fh.flush()
 
     def close(self) -> None:

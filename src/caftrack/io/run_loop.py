@@ -205,6 +205,8 @@ def run_tracker(
                         current[0], row.box, gt_box=gt_box, frame_number=i + 1,
                         weight_gray=_finite_or_none(row.weight_gray),
                         weight_gradient=_finite_or_none(row.weight_gradient),
+                        weight_dcf=_finite_or_none(row.weight_dcf),
+                        weight_color=_finite_or_none(row.weight_color),
                     )
                 bar.update(1)
         except CaftrackError as exc:

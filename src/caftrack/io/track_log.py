@@ -2,7 +2,7 @@
 
 Columns, in this order::
 
-    frame,x0,y0,w,h,confidence,weight_gray,weight_gradient,updated,seconds
+    frame,x0,y0,w,h,confidence,weight_gray,weight_gradient,updated,seconds,weight_dcf,weight_color
 
 * ``frame``: 1-based frame number (1 = the first frame, the one the tracker was started on);
 * ``x0,y0,w,h``: the tracked box in the library's **0-based** pixel convention
@@ -13,7 +13,10 @@ Columns, in this order::
 * ``weight_gray``, ``weight_gradient``: CAF's fusion weights a_j of Eq. (5) for the gray-image
   and gradient-image networks; ``nan`` when unknown;
 * ``updated``: ``1`` if the classifiers were fine-tuned on this frame, else ``0``;
-* ``seconds``: time the tracker spent on this frame (``init`` for frame 1, ``update`` after).
+* ``seconds``: time the tracker spent on this frame (``init`` for frame 1, ``update`` after);
+* ``weight_dcf``, ``weight_color``: caf-plus's fusion weights of its correlation filter and
+  colour model (``nan`` for the paper's tracker). Logs written before caf-plus existed lack
+  these two columns; :func:`read_track_log` reads them as ``nan``.
 
 Files are written atomically (a temporary file in the same folder, then ``os.replace``).
 :func:`read_track_log` also accepts ``x,y`` as column names for ``x0,y0``.
@@ -33,7 +36,12 @@ from ..errors import AnnotationError
 
 COLUMNS: tuple[str, ...] = (
     "frame", "x0", "y0", "w", "h", "confidence", "weight_gray", "weight_gradient", "updated", "seconds",
+    "weight_dcf", "weight_color",
 )
+#: columns a log may lack (written since caf-plus); read as nan
+OPTIONAL_COLUMNS: tuple[str, ...] = ("weight_dcf", "weight_color")
+#: the fusion-weight columns, one per classifier that CAF can fuse (``info["weight_<name>"]``)
+WEIGHT_COLUMNS: tuple[str, ...] = ("weight_gray", "weight_gradient", "weight_dcf", "weight_color")
 
 NAN = float("nan")
 
@@ -52,6 +60,8 @@ class LogRow:
     weight_gradient: float = NAN
     updated: bool = False
     seconds: float = NAN
+    weight_dcf: float = NAN
+    weight_color: float = NAN
 
     @property
     def box(self) -> Box:
@@ -67,7 +77,7 @@ def row_from_result(frame: int, result: Any, seconds: float = NAN) -> LogRow:
     """A :class:`LogRow` from a :class:`caftrack.interface.TrackResult` (``frame`` 1-based).
 
     Reads ``result.box``, ``result.confidence`` (falling back to ``info["confidence"]``) and
-    ``info["weight_gray"]``, ``info["weight_gradient"]``, ``info["updated"]``; missing -> nan/False.
+    ``info["weight_<name>"]`` for :data:`WEIGHT_COLUMNS` and ``info["updated"]``; missing -> nan/False.
     """
     info = dict(getattr(result, "info", None) or {})
     x, y, w, h = (float(v) for v in result.box)
@@ -80,6 +90,8 @@ def row_from_result(frame: int, result: Any, seconds: float = NAN) -> LogRow:
         weight_gradient=_float(info.get("weight_gradient")),
         updated=bool(info.get("updated", False)),
         seconds=_float(seconds),
+        weight_dcf=_float(info.get("weight_dcf")),
+        weight_color=_float(info.get("weight_color")),
     )
 
 
@@ -98,7 +110,8 @@ def _as_row(r: LogRow | Mapping[str, Any]) -> LogRow:
             frame=int(d["frame"]), x=_float(d["x"]), y=_float(d["y"]), w=_float(d["w"]), h=_float(d["h"]),
             confidence=_float(d.get("confidence")), weight_gray=_float(d.get("weight_gray")),
             weight_gradient=_float(d.get("weight_gradient")), updated=bool(d.get("updated", False)),
-            seconds=_float(d.get("seconds")),
+            seconds=_float(d.get("seconds")), weight_dcf=_float(d.get("weight_dcf")),
+            weight_color=_float(d.get("weight_color")),
         )
     raise TypeError(f"a log row must be a LogRow or a mapping, got {type(r).__name__}")
 
@@ -118,6 +131,7 @@ def format_log_line(row: LogRow | Mapping[str, Any]) -> str:
     return ",".join([
         str(r.frame), _fmt(r.x), _fmt(r.y), _fmt(r.w), _fmt(r.h), _fmt(r.confidence),
         _fmt(r.weight_gray), _fmt(r.weight_gradient), "1" if r.updated else "0", _fmt(r.seconds),
+        _fmt(r.weight_dcf), _fmt(r.weight_color),
     ]) + "\n"
 
 
@@ -160,10 +174,10 @@ def read_track_log(path: str | Path) -> list[LogRow]:
         header = [h.strip() for h in header]
         alias = {"x": "x0", "y": "y0"}
         header = [alias.get(h, h) for h in header]
-        missing = [c for c in COLUMNS if c not in header]
+        missing = [c for c in COLUMNS if c not in header and c not in OPTIONAL_COLUMNS]
         if missing:
             raise AnnotationError(f"track log {p} line 1: missing column(s) {','.join(missing)}")
-        idx = {c: header.index(c) for c in COLUMNS}
+        idx = {c: header.index(c) for c in COLUMNS if c in header}
         out: list[LogRow] = []
         for lineno, rec in enumerate(rd, start=2):
             if not rec or all(not v.strip() for v in rec):
@@ -187,6 +201,7 @@ def read_track_log(path: str | Path) -> list[LogRow]:
                     weight_gradient=float(rec[idx["weight_gradient"]]),
                     updated=updated,
                     seconds=float(rec[idx["seconds"]]),
+                    **{c: float(rec[idx[c]]) for c in OPTIONAL_COLUMNS if c in idx},
                 ))
             except ValueError:
                 raise AnnotationError(

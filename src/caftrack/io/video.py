@@ -5,7 +5,7 @@ Boxes are the library's 0-based ``(x, y, w, h)``: a box covers pixels ``x .. x+w
 ``y .. y+h-1``, and that is the rectangle drawn. Colours (BGR): tracked box red, ground truth
 green; the fusion-weight bars follow the paper's Fig. 7 / :mod:`caftrack.io.fusion_plot`
 (gray-image model light gray here, since black would vanish on a dark frame; gradient-image
-model blue).
+model blue; caf-plus's correlation filter red and colour model green).
 
 Usage::
 
@@ -31,6 +31,8 @@ TRACK_COLOR = (0, 0, 255)  # red
 GT_COLOR = (0, 200, 0)  # green
 GRAY_MODEL_COLOR = (200, 200, 200)  # light gray (paper: black line)
 GRADIENT_MODEL_COLOR = (255, 80, 0)  # blue (paper: blue line)
+DCF_MODEL_COLOR = (60, 60, 255)  # red (caf-plus's correlation filter)
+COLOR_MODEL_COLOR = (0, 200, 0)  # green (caf-plus's colour model)
 TEXT_COLOR = (255, 255, 255)
 
 
@@ -106,6 +108,8 @@ class AnnotatedVideoWriter:
         frame_number: int | None = None,
         weight_gray: float | None = None,
         weight_gradient: float | None = None,
+        weight_dcf: float | None = None,
+        weight_color: float | None = None,
     ) -> np.ndarray:
         """Return a BGR copy of ``frame`` with the overlays drawn (see :meth:`write`)."""
         if frame.ndim == 2:
@@ -119,19 +123,19 @@ class AnnotatedVideoWriter:
         if frame_number is not None:
             _panel(img, 0, 0, 56, 22)
             _text(img, f"#{int(frame_number):04d}", (5, 16))
-        # fusion weights: text + two bars, bottom-left
+        # fusion weights: text + one bar per classifier that has a weight, bottom-left
         H = img.shape[0]
         bar_len = 60
-        if _finite(weight_gray) or _finite(weight_gradient):
-            _panel(img, 0, H - 32, 80 + bar_len + 6, H)
-        for k, (label, wv, color) in enumerate((
+        bars = [(label, float(wv), color) for label, wv, color in (
             ("gray", weight_gray, GRAY_MODEL_COLOR),
             ("grad", weight_gradient, GRADIENT_MODEL_COLOR),
-        )):
-            if wv is None or not _finite(wv):
-                continue
-            wv = float(wv)
-            y = H - 26 + 14 * k
+            ("dcf", weight_dcf, DCF_MODEL_COLOR),
+            ("color", weight_color, COLOR_MODEL_COLOR),
+        ) if wv is not None and _finite(wv)]
+        if bars:
+            _panel(img, 0, H - 4 - 14 * len(bars), 80 + bar_len + 6, H)
+        for k, (label, wv, color) in enumerate(bars):
+            y = H - 12 - 14 * (len(bars) - 1 - k)
             _text(img, f"{label} {wv:.2f}", (5, y + 8), color, 0.4)
             x0 = 80
             fill = int(round(bar_len * min(max(wv, 0.0), 1.0)))
@@ -148,6 +152,8 @@ class AnnotatedVideoWriter:
         frame_number: int | None = None,
         weight_gray: float | None = None,
         weight_gradient: float | None = None,
+        weight_dcf: float | None = None,
+        weight_color: float | None = None,
     ) -> None:
         """Draw and write one frame.
 
@@ -163,7 +169,8 @@ class AnnotatedVideoWriter:
                 f"video {self.path}: frame {self.frames_written + 1} is {w}x{h}, "
                 f"the video is {self.frame_size[0]}x{self.frame_size[1]}"
             )
-        self._writer.write(self.annotate(frame, box, gt_box, frame_number, weight_gray, weight_gradient))
+        self._writer.write(self.annotate(frame, box, gt_box, frame_number, weight_gray, weight_gradient,
+                                         weight_dcf, weight_color))
         self.frames_written += 1
 
     def close(self) -> None:

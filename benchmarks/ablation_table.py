@@ -1,0 +1,78 @@
+#!/usr/bin/env python
+"""The caf-plus ablation table from ``caftrack bench`` run folders (docs/caf-plus.md).
+
+    python benchmarks/ablation_table.py RUNS [RUNS ...] --root ../shared/data/otb/sequences \
+        [--trackers caf-plus,'caf-plus[velocity=0.0]',...] [--labels FILE.tsv]
+
+For every tracker found (or named) in the run folders: OPE success AUC and precision at 20 px,
+the mean over the sequences for each seed, then the mean and the sample std over the seeds, on
+all sequences, on the tuning split (the 13 that are not vehicle sequences) and on the four
+vehicle sequences (Car4, CarDark, CarScale, Suv), which no setting was tuned on. Markdown on
+stdout. ``--labels`` maps a tracker name to a label (``name<TAB>label`` lines).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "src"))
+
+from caftrack.bench.datasets import load_otb  # noqa: E402
+from caftrack.bench.layout import job_dir, list_seeds, run_trackers  # noqa: E402
+from caftrack.bench.scoring import score_folder  # noqa: E402
+from caftrack.registry import split_top_level  # noqa: E402
+
+VEHICLES = ("Car4", "CarDark", "CarScale", "Suv")
+
+
+def seed_means(runs: Path, tracker: str, gt: dict, names: list[str]) -> np.ndarray:
+    """``(seeds, 2)`` mean AUC and P@20 over ``names`` for each seed."""
+    out = []
+    for seed in list_seeds(runs, tracker):
+        ts = score_folder(job_dir(runs, tracker, seed), {n: gt[n] for n in names}, {}, tracker, seed=seed)
+        scores = [ts.sequences[n] for n in names]
+        out.append([np.mean([s.auc for s in scores]), np.mean([s.precision20 for s in scores])])
+    return np.asarray(out)
+
+
+def cell(v: np.ndarray, j: int) -> str:
+    return f"{v[:, j].mean():.3f} ± {v[:, j].std(ddof=1) if len(v) > 1 else 0:.3f}"
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("runs", nargs="+", type=Path)
+    ap.add_argument("--root", required=True, type=Path)
+    ap.add_argument("--trackers", default=None)
+    ap.add_argument("--labels", type=Path, default=None)
+    args = ap.parse_args()
+    seqs = {s.name: s for s in load_otb(args.root, "available")}
+    gt = {n: s.ground_truth for n, s in seqs.items()}
+    all_names = sorted(gt)
+    tune = [n for n in all_names if n not in VEHICLES]
+    veh = [n for n in all_names if n in VEHICLES]
+    labels = {}
+    if args.labels:
+        for line in args.labels.read_text().splitlines():
+            if "\t" in line:
+                k, v = line.split("\t", 1)
+                labels[k] = v
+    found = {t: r for r in args.runs for t in run_trackers(r)}
+    names = split_top_level(args.trackers) if args.trackers else list(found)
+    print(f"| tracker | seeds | all {len(all_names)}: AUC | P@20 | tuning {len(tune)}: AUC | P@20 | "
+          f"vehicles {len(veh)}: AUC | P@20 |")
+    print("| --- | --- | --- | --- | --- | --- | --- | --- |")
+    for t in names:
+        runs = found[t]
+        a, b, c = (seed_means(runs, t, gt, ns) for ns in (all_names, tune, veh))
+        print(f"| {labels.get(t, f'`{t}`')} | {len(a)} | {cell(a, 0)} | {cell(a, 1)} | {cell(b, 0)} | {cell(b, 1)} | "
+              f"{cell(c, 0)} | {cell(c, 1)} |")
+
+
+if __name__ == "__main__":
+    main()
