@@ -47,7 +47,7 @@ from .weights import save_autoencoders, save_tensors
 OPTIONS = {"epochs": "--epochs", "batch_size": "--batch-size", "learning_rate": "--lr",
            "weight_penalty": "--weight-penalty", "momentum": "--momentum", "num_views": "--views",
            "crop_min": "crop_min", "holdout": "--holdout", "seed": "--seed", "channels": "--channels",
-           "schedule": "--schedule", "threads": "--threads"}
+           "schedule": "--schedule", "threads": "--threads", "precision": "--precision"}
 
 
 @dataclass(frozen=True)
@@ -69,6 +69,10 @@ class TrainConfig:
     #: than inheriting whatever the process has (OMP_NUM_THREADS, the CPU affinity, another
     #: library's torch.set_num_threads).
     threads: int = 1
+    #: precision of the matrix products in the forward and backward passes: "float32", or
+    #: "bfloat16" (torch.autocast; AMX / AVX-512-BF16 on recent x86 CPUs; weights, gradients,
+    #: momentum and the loss stay float32). Same recipe either way (docs/deviations.md).
+    precision: str = "float32"
 
     def __post_init__(self):
         object.__setattr__(self, "channels", tuple(self.channels))
@@ -99,12 +103,16 @@ class TrainConfig:
             if c not in CHANNELS:
                 raise TrainingError(f"unknown channel {c!r}; choose from {', '.join(CHANNELS)}")
         object.__setattr__(self, "channels", tuple(Channel(c) for c in self.channels))
+        if self.precision not in PRECISIONS:
+            raise TrainingError(f"--precision must be one of {', '.join(PRECISIONS)}, got {self.precision!r}")
         if self.schedule not in SCHEDULES:
             raise TrainingError(f"unknown training schedule {self.schedule!r}; choose {' or '.join(SCHEDULES)}")
 
 
 #: the training schedules :func:`stage_modules` knows
 SCHEDULES = ("layerwise", "end-to-end")
+#: the precisions of :attr:`TrainConfig.precision`
+PRECISIONS = ("float32", "bfloat16")
 
 
 @contextmanager
@@ -230,13 +238,16 @@ def train_channel(x: torch.Tensor, cfg: TrainConfig, channel: str, out_dir: Path
             for m in frozen:
                 inp = torch.cat([m(inp[i:i + 50000]) for i in range(0, n, 50000)])
         net = torch.nn.Sequential(*layers)
+        low = cfg.precision == "bfloat16"
         for epoch in range(start_epoch if si == start_stage else 0, cfg.epochs):
             order = torch.randperm(n, generator=torch.Generator().manual_seed(seed * 1000 + 100 * si + epoch))
             total, batches = 0.0, 0
             for b in range(0, n, cfg.batch_size):
                 xb = inp[order[b:b + cfg.batch_size]]
                 opt.zero_grad(set_to_none=True)
-                loss = dlt_loss(net(xb), xb)
+                with torch.autocast("cpu", dtype=torch.bfloat16, enabled=low):
+                    recon = net(xb)
+                loss = dlt_loss(recon.float(), xb)
                 value = loss.detach().item()
                 if not math.isfinite(value):  # stop now: the weights are lost from here on
                     raise TrainingError(

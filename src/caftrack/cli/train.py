@@ -49,11 +49,13 @@ class TqdmProgress:
 @click.option("--threads", default=1, show_default=True,
               help="Torch threads per channel. Part of the result (float sums depend on it): the same seed, "
               "input and --threads give the same weights, byte for byte.")
+@click.option("--precision", type=click.Choice(["float32", "bfloat16"]), default="float32", show_default=True,
+              help="Precision of the matrix products (bfloat16: autocast, float32 weights and optimiser).")
 @click.option("--parallel/--sequential", default=False, show_default=True,
               help="Train the two channels in two processes at once (same weights as --sequential).")
 @click.option("--resume/--no-resume", default=True, show_default=True, help="Continue from OUT's checkpoints.")
 def train(images, out_dir, prefix, epochs, batch_size, lr, weight_penalty, momentum, views, holdout, seed, channels,
-          dtype, schedule, threads, parallel, resume):
+          dtype, schedule, threads, precision, parallel, resume):
     """Train the gray and gradient auto-encoders and write .safetensors + a JSON model card."""
     import torch
 
@@ -61,11 +63,15 @@ def train(images, out_dir, prefix, epochs, batch_size, lr, weight_penalty, momen
 
     cfg = TrainConfig(epochs=epochs, batch_size=batch_size, learning_rate=lr, weight_penalty=weight_penalty,
                       momentum=momentum, schedule=schedule, num_views=views, holdout=holdout, seed=seed,
-                      threads=threads,
+                      threads=threads, precision=precision,
                       channels=tuple(c.strip() for c in channels.split(",") if c.strip()))
 
     path = train_autoencoders(images, out_dir, cfg, prefix=prefix,
                               dtype=torch.float16 if dtype == "float16" else torch.float32, resume=resume,
                               progress_factory=TqdmProgress, parallel=parallel,
                               command="caftrack train " + shlex.join(sys.argv[2:] if len(sys.argv) > 2 else []))
-    click.echo(f"wrote {path} and {path.with_suffix('.json')}")
+    import json
+
+    card = json.loads(path.with_suffix(".json").read_text())
+    click.echo(f"wrote {path} and {path.with_suffix('.json')} in {card['wall_seconds']:.0f} s "
+               f"(wall time, recorded in the card)")
