@@ -1,5 +1,5 @@
 #!/usr/bin/env python
-"""The caf-plus ablation table from ``caftrack bench`` run folders (docs/caf-plus.md).
+"""The caf-plus ablation table (or ``--per-sequence`` scores) from ``caftrack bench`` run folders.
 
     python benchmarks/ablation_table.py RUNS [RUNS ...] --root ../shared/data/otb/sequences \
         [--trackers caf-plus,'caf-plus[velocity=0.0]',...] [--labels FILE.tsv]
@@ -44,12 +44,29 @@ def cell(v: np.ndarray, j: int) -> str:
     return f"{v[:, j].mean():.3f} ± {v[:, j].std(ddof=1) if len(v) > 1 else 0:.3f}"
 
 
+def per_sequence(found: dict, names: list[str], gt: dict, labels: dict) -> None:
+    """One row per sequence (tuning split marked), cells ``AUC / P@20`` averaged over the seeds."""
+    cells = {}
+    for t in names:
+        runs = found[t]
+        per = [score_folder(job_dir(runs, t, k), gt, {}, t, seed=k) for k in list_seeds(runs, t)]
+        cells[t] = {n: (np.mean([p.sequences[n].auc for p in per]), np.mean([p.sequences[n].precision20 for p in per]))
+                    for n in gt}
+    print("| sequence | split | " + " | ".join(labels.get(t, t) for t in names) + " |")
+    print("| --- | --- |" + " --- |" * len(names))
+    for n in sorted(gt):
+        split = "held out (vehicle)" if n in VEHICLES else "tuning"
+        print(f"| {n} | {split} | " + " | ".join(f"{cells[t][n][0]:.3f} / {cells[t][n][1]:.3f}" for t in names) + " |")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("runs", nargs="+", type=Path)
     ap.add_argument("--root", required=True, type=Path)
     ap.add_argument("--trackers", default=None)
     ap.add_argument("--labels", type=Path, default=None)
+    ap.add_argument("--per-sequence", action="store_true",
+                    help="instead: one row per sequence, mean AUC / P@20 over the seeds for each tracker")
     args = ap.parse_args()
     seqs = {s.name: s for s in load_otb(args.root, "available")}
     gt = {n: s.ground_truth for n, s in seqs.items()}
@@ -64,6 +81,9 @@ def main() -> None:
                 labels[k] = v
     found = {t: r for r in args.runs for t in run_trackers(r)}
     names = split_top_level(args.trackers) if args.trackers else list(found)
+    if args.per_sequence:
+        per_sequence(found, names, gt, labels)
+        return
     print(f"| tracker | seeds | all {len(all_names)}: AUC | P@20 | tuning {len(tune)}: AUC | P@20 | "
           f"vehicles {len(veh)}: AUC | P@20 |")
     print("| --- | --- | --- | --- | --- | --- | --- | --- |")

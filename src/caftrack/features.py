@@ -54,7 +54,10 @@ def gradient_magnitude(gray: torch.Tensor) -> torch.Tensor:
 
 def normalize(vectors: torch.Tensor) -> torch.Tensor:
     """Min-max rescale each row of ``(N, D)`` to [0, 1]; constant rows become 0."""
-    lo, hi = torch.aminmax(vectors, dim=1, keepdim=True)
+    # amin and amax separately: the same values as torch.aminmax, which is several times slower
+    # on CPU for rows of this size (benchmarks/speed.py)
+    lo = vectors.amin(dim=1, keepdim=True)
+    hi = vectors.amax(dim=1, keepdim=True)
     span = hi - lo
     scale = torch.where(span > 0, 1.0 / span.clamp_min(1e-12), torch.zeros_like(span))
     return (vectors - lo).mul_(scale)
