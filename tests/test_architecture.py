@@ -10,7 +10,7 @@ SRC = Path(__file__).resolve().parents[1] / "src"
 #: the tracker core: the paper's parts, their training and weights, the presets and names
 CORE = {"features", "autoencoder", "classifier", "warping", "particle_filter", "fusion", "samples", "tracker",
         "config", "hog", "correlation_filter", "scale_filter", "color_model", "motion", "search_window", "sgd",
-        "window_classifiers",
+        "window_classifiers", "running_average",
         "weights", "training", "training_data", "registry"}
 
 

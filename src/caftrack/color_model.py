@@ -19,6 +19,7 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
+from .running_average import blend
 from .search_window import SearchWindow
 
 BINS_PER_CHANNEL = 32
@@ -75,11 +76,8 @@ class ColorModel:
         """Histograms from the window ``patch`` with the target at the 0-based image ``box``."""
         corners = self._box_to_template(window, np.asarray([box], float))[0]
         fg, bg = self._histograms(bin_indices(patch, self.color), corners)
-        if self.fg is None or self.bg is None or rate >= 1.0:
-            self.fg, self.bg = fg, bg
-        else:
-            self.fg = (1 - rate) * self.fg + rate * fg
-            self.bg = (1 - rate) * self.bg + rate * bg
+        self.fg = blend(self.fg, fg, rate)
+        self.bg = blend(self.bg, bg, rate)
 
     def probability(self, patch: np.ndarray) -> np.ndarray:
         """``(H, W)`` per-pixel probability of belonging to the target."""

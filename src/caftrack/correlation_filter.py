@@ -23,6 +23,7 @@ import cv2
 import numpy as np
 
 from .hog import fhog
+from .running_average import blend
 from .search_window import SearchWindow
 
 
@@ -70,11 +71,8 @@ class CorrelationFilter:
         xf = self._spectrum(patch)
         a = self.yf[..., None] * np.conj(xf)
         b = (xf * np.conj(xf)).real.sum(-1)
-        if self.a is None or self.b is None or rate >= 1.0:
-            self.a, self.b = a, b
-        else:
-            self.a = (1 - rate) * self.a + rate * a
-            self.b = (1 - rate) * self.b + rate * b
+        self.a = blend(self.a, a, rate)
+        self.b = blend(self.b, b, rate)
 
     def response(self, patch: np.ndarray) -> np.ndarray:
         """``(Hc, Wc)`` response to ``patch``, shifted so that zero displacement is at (Hc//2, Wc//2)."""

@@ -14,6 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from .hog import fhog_batch
+from .running_average import blend
 from .search_window import cut_patch
 
 
@@ -43,11 +44,8 @@ class ScaleFilter:
         xf = self._spectrum(frame, center, size)
         a = self.yf[:, None] * np.conj(xf)
         b = (xf * np.conj(xf)).real.sum(1)
-        if self.a is None or self.b is None or rate >= 1.0:
-            self.a, self.b = a, b
-        else:
-            self.a = (1 - rate) * self.a + rate * a
-            self.b = (1 - rate) * self.b + rate * b
+        self.a = blend(self.a, a, rate)
+        self.b = blend(self.b, b, rate)
 
     def estimate(self, frame: np.ndarray, center, size) -> float:
         """Scale factor (about 1) that best explains the target of ``size`` at ``center``."""
