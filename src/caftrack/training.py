@@ -71,7 +71,8 @@ class TrainConfig:
     threads: int = 1
     #: precision of the matrix products in the forward and backward passes: "float32", or
     #: "bfloat16" (torch.autocast; AMX / AVX-512-BF16 on recent x86 CPUs; weights, gradients,
-    #: momentum and the loss stay float32). Same recipe either way (docs/deviations.md).
+    #: momentum and the loss stay float32; and torch's fused SGD step). Same recipe either way
+    #: (docs/deviations.md).
     precision: str = "float32"
 
     def __post_init__(self):
@@ -155,7 +156,7 @@ def stage_modules(model: DeepAutoEncoder, schedule: str) -> list[tuple[list[torc
 
 def make_optimizer(layers: list[torch.nn.Module], cfg: TrainConfig) -> torch.optim.SGD:
     return weight_decay_sgd([np_ for m in layers for np_ in m.named_parameters()], cfg.learning_rate,
-                            cfg.weight_penalty, cfg.momentum)
+                            cfg.weight_penalty, cfg.momentum, fused=cfg.precision == "bfloat16")
 
 
 def _checkpoint_path(out_dir: Path, channel: str) -> Path:
