@@ -33,6 +33,7 @@ from .errors import CaftrackError, FrameError
 from .features import channel_features, to_gray
 from .fusion import adaptive_weights, fixed_weights, fuse
 from .interface import Tracker, TrackResult, check_frame
+from .malloc_tuning import keep_frame_buffers
 from .motion import bound_aspect, seed_states, transition_std, velocity
 from .particle_filter import ParticleFilter
 from .samples import SamplePool, first_frame_positive_states, negative_patches
@@ -61,6 +62,7 @@ class CAFTracker(Tracker):
         self.name = tracker_name(self.config)
         if self.config.threads:
             torch.set_num_threads(int(self.config.threads))
+        keep_frame_buffers()  # per-frame arrays off mmap: speed only (malloc_tuning.py)
         self._autoencoders = load_autoencoders(self.config.weights)
         self._frame_shape: tuple[int, int] | None = None
 

@@ -1,0 +1,76 @@
+"""The reduced-precision option (``precision="bfloat16"``) for the classifiers' forward passes and
+for training: it really computes in bfloat16, stays close to float32, is deterministic for a seed,
+and leaves float32 (the default) untouched."""
+
+from __future__ import annotations
+
+import copy
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from caftrack import CAFConfig, CAFTracker
+from caftrack.bench.datasets import load_folder_sequence
+from caftrack.boxes import iou_many
+from caftrack.classifier import Classifier
+from caftrack.errors import ConfigError, TrainingError
+from caftrack.training import TrainConfig, train_autoencoders
+from caftrack.weights import load_autoencoders
+
+FIXTURE = Path(__file__).parent / "fixtures" / "cifar10-test-gray-500.npy"
+CLIP = Path(__file__).resolve().parents[1] / "data" / "clips" / "CarDark-100"
+SMALL = dict(epochs=3, num_views=3000, holdout=20, batch_size=50)
+
+
+def test_bfloat16_confidences_are_close_to_float32_but_not_equal():
+    """Shipped gray encoder on 200 CIFAR test images: bfloat16 keeps ~3 significant digits, so
+    the confidences move by a few thousandths; float32 is the exact path."""
+    clf = Classifier(load_autoencoders(None)["gray"], torch.Generator().manual_seed(0))
+    x = torch.from_numpy(np.load(FIXTURE)[:200].reshape(200, -1).astype(np.float32) / 255.0)
+    full = clf.confidence(x)
+    half = clf.confidence(x, "bfloat16")
+    with torch.no_grad():
+        ref = copy.deepcopy(clf).double()(x.double())  # the same network in float64
+    assert half.dtype == torch.float32 and half.shape == full.shape == (200,)
+    assert torch.allclose(full.double(), ref, atol=1e-5)  # float32 = the float64 computation
+    err = (half.double() - ref).abs()
+    assert 0 < err.max() < 0.02 and not torch.equal(half, full)
+
+
+@pytest.fixture(scope="module")
+def clip():
+    seq = load_folder_sequence(CLIP / "img", CLIP / "groundtruth_rect.txt", name="CarDark-100")
+    return [seq.read_frame(i) for i in range(30)], np.asarray(seq.ground_truth[:30])
+
+
+def test_bfloat16_tracking_is_deterministic_and_follows_the_target(clip):
+    frames, gt = clip
+    cfg = CAFConfig(precision="bfloat16", num_particles=300, threads=1, seed=3)
+    a, b = (np.array([r.box for r, _ in CAFTracker(cfg).track(frames, gt[0])]) for _ in range(2))
+    assert np.array_equal(a, b)
+    assert iou_many(a, gt).mean() > 0.6
+
+
+def test_precision_is_validated():
+    with pytest.raises(ConfigError):
+        CAFConfig(precision="float16")
+    with pytest.raises(TrainingError):
+        TrainConfig(precision="int8")
+
+
+def test_bfloat16_training_is_deterministic_and_learns_like_float32(tmp_path):
+    src = tmp_path / "imgs.npy"
+    np.save(src, np.load(FIXTURE)[:120])
+    a = train_autoencoders(src, tmp_path / "a", TrainConfig(**SMALL, precision="bfloat16"), resume=False)
+    b = train_autoencoders(src, tmp_path / "b", TrainConfig(**SMALL, precision="bfloat16"), resume=False)
+    f = train_autoencoders(src, tmp_path / "f", TrainConfig(**SMALL), resume=False)
+    assert a.read_bytes() == b.read_bytes()
+    assert a.read_bytes() != f.read_bytes()
+    err = {k: json.loads((tmp_path / k / "caf-dae.json").read_text())["reconstruction"] for k in "af"}
+    for ch in ("gray", "gradient"):
+        lo, hi = err["a"][ch]["holdout_mse"], err["f"][ch]["holdout_mse"]
+        assert abs(lo - hi) < 0.1 * hi  # same recipe, same data: within 10% of float32's error
+        assert lo < err["a"][ch]["mean_image_mse"]
