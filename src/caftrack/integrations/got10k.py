@@ -21,6 +21,7 @@ the toolkit): docs/got10k-vs-otb-toolkit.md gives the rules and the measured dif
 
 from __future__ import annotations
 
+import hashlib
 import os
 from pathlib import Path
 from typing import Any, Iterable
@@ -64,6 +65,7 @@ class Got10kTracker(_Base):
     def __init__(self, name: str, seed: int = 0, threads: int | None = None, label: str | None = None):
         from ..registry import parse
 
+        _got10k()  # without got10k: the install hint, not object.__init__'s TypeError
         spec = parse(name)
         self.tracker_name = spec.name
         self.seed = int(seed)
@@ -191,22 +193,12 @@ def local_otb_experiment(
     ``report_dir/OTB<version>/<tracker>/performance.json`` and its plots.
     """
     OTB, _ = _got10k()
-    base: Any = _got10k()[1]
     root = Path(root)
     if names is not None:
         names = list(names)
-        root = link_otb_subset(root, names, Path(report_dir).parent / f"otb-subset-{'-'.join(names)[:80]}")
-
-    class LocalExperimentOTB(base):
-        """ExperimentOTB whose dataset is got10k's OTB reader without the download."""
-
-        def __init__(self):  # noqa: D401 - replaces ExperimentOTB.__init__, which downloads
-            self.dataset = OTB(str(root), version, download=False)
-            if len(self.dataset) == 0:
-                raise DatasetError(f"got10k's OTB reader found no sequence of OTB{version} in {root}")
-            self.result_dir = os.path.join(str(result_dir), "OTB" + str(version))
-            self.report_dir = os.path.join(str(report_dir), "OTB" + str(version))
-            self.nbins_iou = 21
-            self.nbins_ce = 51
-
-    return LocalExperimentOTB()
+        key = hashlib.sha256("\n".join(names).encode()).hexdigest()[:12]  # one folder per subset
+        root = link_otb_subset(root, names, Path(report_dir).parent / f"otb-subset-{key}")
+    dataset = OTB(str(root), version, download=False)
+    if len(dataset) == 0:
+        raise DatasetError(f"got10k's OTB reader found no sequence of OTB{version} in {root}")
+    return experiment(dataset, result_dir, report_dir, version)

@@ -62,6 +62,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import CaftrackError
+from ..io.track_log import WEIGHT_COLUMNS
 
 #: environment variable naming the tracker when none is given (``env_caftrack_tracker`` in trackers.ini)
 ENV_TRACKER = "CAFTRACK_TRACKER"
@@ -217,8 +218,8 @@ def request_frame(images: dict) -> np.ndarray:
     import cv2
     import trax
 
-    from ..errors import FrameError
-    from ..io.frames import read_image
+    from ..images import decode_image
+    from ..io.frames import as_frame, read_image
 
     img = (images or {}).get("color")
     if img is None:
@@ -226,18 +227,11 @@ def request_frame(images: dict) -> np.ndarray:
     if isinstance(img, trax.FileImage):
         arr = read_image(img.path())
     elif isinstance(img, trax.MemoryImage):
-        arr = img.array()
-        if arr.ndim == 3 and arr.shape[2] == 1:
-            arr = arr[:, :, 0]
-        if arr.dtype != np.uint8:
-            arr = (arr // 257).astype(np.uint8)
+        arr = as_frame(img.array(), "TraX memory image")
         if arr.ndim == 3:
             arr = cv2.cvtColor(arr, cv2.COLOR_RGB2BGR)  # TraX memory images are RGB
     elif isinstance(img, trax.BufferImage):
-        decoded = cv2.imdecode(np.frombuffer(img.buffer(), np.uint8), cv2.IMREAD_COLOR)
-        if decoded is None:
-            raise FrameError("an encoded TraX image that cannot be decoded")
-        arr = decoded
+        arr = decode_image(bytes(img.buffer()), "TraX buffer image", cv2.IMREAD_COLOR)
     else:
         raise TraxRequestError(f"unsupported image {type(img).__name__} (caftrack takes path, memory or buffer)")
     if arr.ndim == 2:
@@ -251,7 +245,7 @@ def reply_properties(result) -> dict[str, Any]:
     conf = float(getattr(result, "confidence", float("nan")))
     if math.isfinite(conf):
         props["confidence"] = f"{conf:.6g}"
-    for key in ("weight_gray", "weight_gradient", "weight_dcf", "weight_color"):
+    for key in WEIGHT_COLUMNS:
         v = (result.info or {}).get(key)
         if v is not None and math.isfinite(float(v)):
             props[f"caftrack.{key}"] = f"{float(v):.6g}"

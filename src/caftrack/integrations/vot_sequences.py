@@ -19,7 +19,6 @@ import shutil
 from pathlib import Path
 from typing import Iterable
 
-import cv2
 import numpy as np
 
 from ..atomic import atomic_write_text
@@ -49,10 +48,7 @@ def write_vot_sequence(sequence, folder: str | os.PathLike, copy: bool = False) 
             shutil.copyfile(src, dst)
         else:
             os.symlink(Path(src).resolve(), dst)
-    first = cv2.imread(str(sequence.frames[0]), cv2.IMREAD_UNCHANGED)
-    if first is None:
-        raise DatasetError(f"sequence {sequence.name}: cannot read {sequence.frames[0]}")
-    h, w = first.shape[:2]
+    h, w = sequence.read_frame(0).shape[:2]
     meta = {
         "channels.color": f"color/%08d.{ext}",
         "fps": "30",

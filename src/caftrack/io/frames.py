@@ -50,18 +50,26 @@ def read_image(path: str | Path) -> np.ndarray:
     file raises :class:`FrameError` naming the file.
     """
     p = Path(path)
-    img = read_image_file(p, cv2.IMREAD_UNCHANGED)
+    return as_frame(read_image_file(p, cv2.IMREAD_UNCHANGED), str(p))
+
+
+def as_frame(img: np.ndarray, name: str) -> np.ndarray:
+    """A decoded image as a frame: ``uint8`` ``(H, W)`` or ``(H, W, 3)``, channels in the order given.
+
+    16-bit values are scaled to 8 bits, a single channel is squeezed and a fourth (alpha)
+    channel dropped; other pixel types or channel counts raise :class:`FrameError` naming ``name``.
+    """
     if img.dtype == np.uint16:
         img = (img // 257).astype(np.uint8)
     elif img.dtype != np.uint8:
-        raise FrameError(f"image {p} has unsupported pixel type {img.dtype}")
+        raise FrameError(f"image {name} has unsupported pixel type {img.dtype}")
     if img.ndim == 3:
         if img.shape[2] == 1:
             img = img[:, :, 0]
         elif img.shape[2] == 4:
             img = cv2.cvtColor(img, cv2.COLOR_BGRA2BGR)
         elif img.shape[2] != 3:
-            raise FrameError(f"image {p} has {img.shape[2]} channels")
+            raise FrameError(f"image {name} has {img.shape[2]} channels")
     return np.ascontiguousarray(img)
 
 

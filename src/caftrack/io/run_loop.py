@@ -49,8 +49,10 @@ class RunResult:
     error: CaftrackError | None = None
     wall_seconds: float = 0.0
     outputs: dict[str, Path] = field(default_factory=dict)
-    #: whether the tracker reported fusion weights (``info["weight_gray"]``) on some frame
-    has_fusion_weights: bool = False
+    @property
+    def has_fusion_weights(self) -> bool:
+        """Whether the tracker reported fusion weights (``info["weight_gray"]``) on some frame."""
+        return any(not math.isnan(r.weight_gray) for r in self.rows)
 
     @property
     def n_frames(self) -> int:
@@ -101,10 +103,6 @@ class RunResult:
         if self.error is not None:
             parts.append(f"stopped early after frame {self.n_frames}")
         return ", ".join(parts)
-
-
-def _finite_or_none(v: float) -> float | None:
-    return v if math.isfinite(v) else None
 
 
 def _open_outputs(results_path, log_path) -> dict[str, PartialFile]:
@@ -194,7 +192,6 @@ def run_tracker(
             for i, (res, secs) in enumerate(tracker.track(remember(itertools.chain([first], frames)), init_box)):
                 row = row_from_result(i + 1, res, secs)
                 result.rows.append(row)
-                result.has_fusion_weights = result.has_fusion_weights or "weight_gray" in (res.info or {})
                 if "results" in outputs:
                     outputs["results"].write(format_box_line(row.box) + "\n")
                 if "log" in outputs:
@@ -203,10 +200,8 @@ def run_tracker(
                     gt_box = tuple(gt[i]) if gt is not None and i < len(gt) else None
                     video.write(
                         current[0], row.box, gt_box=gt_box, frame_number=i + 1,
-                        weight_gray=_finite_or_none(row.weight_gray),
-                        weight_gradient=_finite_or_none(row.weight_gradient),
-                        weight_dcf=_finite_or_none(row.weight_dcf),
-                        weight_color=_finite_or_none(row.weight_color),
+                        weight_gray=row.weight_gray, weight_gradient=row.weight_gradient,
+                        weight_dcf=row.weight_dcf, weight_color=row.weight_color,
                     )
                 bar.update(1)
         except CaftrackError as exc:

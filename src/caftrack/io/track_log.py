@@ -85,13 +85,8 @@ def row_from_result(frame: int, result: Any, seconds: float = NAN) -> LogRow:
     if math.isnan(conf) and "confidence" in info:
         conf = _float(info["confidence"])
     return LogRow(
-        frame=int(frame), x=x, y=y, w=w, h=h, confidence=conf,
-        weight_gray=_float(info.get("weight_gray")),
-        weight_gradient=_float(info.get("weight_gradient")),
-        updated=bool(info.get("updated", False)),
-        seconds=_float(seconds),
-        weight_dcf=_float(info.get("weight_dcf")),
-        weight_color=_float(info.get("weight_color")),
+        frame=int(frame), x=x, y=y, w=w, h=h, confidence=conf, updated=bool(info.get("updated", False)),
+        seconds=_float(seconds), **{c: _float(info.get(c)) for c in WEIGHT_COLUMNS},
     )
 
 
@@ -108,10 +103,8 @@ def _as_row(r: LogRow | Mapping[str, Any]) -> LogRow:
         d.pop("y0", None)
         return LogRow(
             frame=int(d["frame"]), x=_float(d["x"]), y=_float(d["y"]), w=_float(d["w"]), h=_float(d["h"]),
-            confidence=_float(d.get("confidence")), weight_gray=_float(d.get("weight_gray")),
-            weight_gradient=_float(d.get("weight_gradient")), updated=bool(d.get("updated", False)),
-            seconds=_float(d.get("seconds")), weight_dcf=_float(d.get("weight_dcf")),
-            weight_color=_float(d.get("weight_color")),
+            confidence=_float(d.get("confidence")), updated=bool(d.get("updated", False)),
+            seconds=_float(d.get("seconds")), **{c: _float(d.get(c)) for c in WEIGHT_COLUMNS},
         )
     raise TypeError(f"a log row must be a LogRow or a mapping, got {type(r).__name__}")
 
