@@ -1,12 +1,13 @@
 """glibc ``malloc`` settings that keep the tracker's per-frame arrays off ``mmap`` (speed only).
 
 Every frame, CAF allocates and frees arrays of a few MB: 1000 warped 32x32 patches, their
-sampling grid, two feature channels, the hidden layers (about 30 MB in all). glibc serves an
-allocation above its ``mmap`` threshold with a fresh ``mmap`` and gives it back with ``munmap``
-on ``free``, so each frame touches ~7,500 new, zero-filled pages; glibc also moves that
-threshold and trims the heap as it goes, so the cost changes from run to run. Measured with
-``benchmarks/speed.py`` on Car4 (2 threads, 1000 particles): 14.8 - 19.7 ms per frame from one
-run to the next in one process, against a steady 14.1 - 14.5 ms with the settings below. The
+sampling grid, two feature channels, the hidden layers. glibc serves an allocation above its
+``mmap`` threshold with a fresh ``mmap`` and gives it back with ``munmap`` on ``free``, so the
+pages are zero-filled anew; glibc also moves that threshold and trims the heap as it goes, so
+the cost changes from run to run. Measured on the bundled clip (1000 particles): 200 - 600 minor
+page faults a frame without these settings, 0 - 50 with them; with ``benchmarks/speed.py`` on
+Car4 (2 threads): per-run medians of 14.6 - 19.7 ms per frame in one process without them,
+14.2 - 15.4 ms with them. The
 same effect is why PyTorch's CPU performance notes recommend jemalloc or tcmalloc.
 
 :func:`keep_frame_buffers` sets ``M_MMAP_THRESHOLD`` to 16 MB (so those arrays come from the heap
