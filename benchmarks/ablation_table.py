@@ -30,14 +30,15 @@ from caftrack.registry import split_top_level  # noqa: E402
 VEHICLES = ("Car4", "CarDark", "CarScale", "Suv")
 
 
-def seed_means(runs: Path, tracker: str, gt: dict, names: list[str]) -> np.ndarray:
+def seed_scores(runs: Path, tracker: str, gt: dict) -> list:
+    """One :class:`~caftrack.bench.scoring.TrackerScore` per seed of ``tracker`` in ``runs``."""
+    return [score_folder(job_dir(runs, tracker, k), gt, {}, tracker, seed=k) for k in list_seeds(runs, tracker)]
+
+
+def seed_means(per_seed: list, names: list[str]) -> np.ndarray:
     """``(seeds, 2)`` mean AUC and P@20 over ``names`` for each seed."""
-    out = []
-    for seed in list_seeds(runs, tracker):
-        ts = score_folder(job_dir(runs, tracker, seed), {n: gt[n] for n in names}, {}, tracker, seed=seed)
-        scores = [ts.sequences[n] for n in names]
-        out.append([np.mean([s.auc for s in scores]), np.mean([s.precision20 for s in scores])])
-    return np.asarray(out)
+    return np.asarray([[np.mean([ts.sequences[n].auc for n in names]),
+                        np.mean([ts.sequences[n].precision20 for n in names])] for ts in per_seed])
 
 
 def cell(v: np.ndarray, j: int) -> str:
@@ -48,8 +49,7 @@ def per_sequence(found: dict, names: list[str], gt: dict, labels: dict) -> None:
     """One row per sequence (tuning split marked), cells ``AUC / P@20`` averaged over the seeds."""
     cells = {}
     for t in names:
-        runs = found[t]
-        per = [score_folder(job_dir(runs, t, k), gt, {}, t, seed=k) for k in list_seeds(runs, t)]
+        per = seed_scores(found[t], t, gt)
         cells[t] = {n: (np.mean([p.sequences[n].auc for p in per]), np.mean([p.sequences[n].precision20 for p in per]))
                     for n in gt}
     print("| sequence | split | " + " | ".join(labels.get(t, t) for t in names) + " |")
@@ -88,8 +88,8 @@ def main() -> None:
           f"vehicles {len(veh)}: AUC | P@20 |")
     print("| --- | --- | --- | --- | --- | --- | --- | --- |")
     for t in names:
-        runs = found[t]
-        a, b, c = (seed_means(runs, t, gt, ns) for ns in (all_names, tune, veh))
+        per = seed_scores(found[t], t, gt)
+        a, b, c = (seed_means(per, ns) for ns in (all_names, tune, veh))
         print(f"| {labels.get(t, f'`{t}`')} | {len(a)} | {cell(a, 0)} | {cell(a, 1)} | {cell(b, 0)} | {cell(b, 1)} | "
               f"{cell(c, 0)} | {cell(c, 1)} |")
 

@@ -73,7 +73,7 @@ def track_once(name: str, frames, box, seed: int, threads: int | None):
     return np.asarray(seconds), stages, np.asarray(boxes), updates, init_s
 
 
-def header(args, n) -> None:
+def header() -> None:
     import torch
 
     print(f"# torch {torch.__version__}, threads={torch.get_num_threads()}, "
@@ -85,7 +85,7 @@ def per_stage(args, seq, frames) -> None:
     n = len(frames)
     seconds, stages, boxes, updates, init_s = track_once(args.tracker, frames, seq.init_box, args.seed, args.threads)
     print(f"# {args.tracker} speed: {seq.name}, {n} frames ({n - 1} timed)")
-    header(args, n)
+    header()
     print(f"# init: {init_s * 1e3:.0f} ms")
     print(f"{'stage':<10}{'median ms':>11}{'p90 ms':>9}{'IQR ms':>9}{'mean ms':>9}")
     have = bool(stages and stages[0])
@@ -105,7 +105,7 @@ def compare(args, seq, frames) -> None:
     n = len(frames)
     print(f"# one-run comparison: {seq.name}, {n} frames ({n - 1} timed), {args.rounds} rounds, "
           f"order {' '.join(names)}")
-    header(args, n)
+    header()
     med = {k: [] for k in names}
     p90 = {k: [] for k in names}
     for r in range(args.rounds):

@@ -22,6 +22,8 @@ FUSIONS: tuple[str, ...] = ("adaptive", "average", "gray", "gradient")
 #: caf-plus's correlation filter and colour model (docs/caf-plus.md)
 CLASSIFIERS: tuple[str, ...] = ("gray", "gradient", "dcf", "color")
 Precision = Literal["float32", "bfloat16"]
+#: the precisions of the classifiers' matrix products (and of training, ``TrainConfig.precision``)
+PRECISIONS: tuple[str, ...] = ("float32", "bfloat16")
 
 
 @dataclass(frozen=True)
@@ -136,7 +138,7 @@ class CAFConfig:
         unknown = sorted(set(changes) - set(field_names()))
         if unknown:
             raise ConfigError(f"unknown CAFConfig parameter {unknown[0]!r}; valid: {', '.join(field_names())}")
-        return replace(self, **{k: _coerce(k, v) for k, v in changes.items()})
+        return replace(self, **changes)  # __post_init__ coerces and checks every field
 
     @classmethod
     def plus(cls, **changes) -> "CAFConfig":
@@ -150,7 +152,6 @@ class CAFConfig:
         for f in fields(self):
             object.__setattr__(self, f.name, _coerce(f.name, getattr(self, f.name)))
         check_seed(self.seed)
-        object.__setattr__(self, "classifiers", tuple(self.classifiers))
         object.__setattr__(self, "transition_std", tuple(float(v) for v in self.transition_std))
         if self.fusion not in FUSIONS:
             raise ConfigError(f"fusion must be one of {FUSIONS}, got {self.fusion!r}")
@@ -182,8 +183,8 @@ class CAFConfig:
             raise ConfigError("seed_fraction must be in [0, 1]")
         if self.aspect_bound and self.aspect_bound < 1:
             raise ConfigError("aspect_bound must be 0 (free) or >= 1")
-        if self.precision not in ("float32", "bfloat16"):
-            raise ConfigError("precision must be 'float32' or 'bfloat16'")
+        if self.precision not in PRECISIONS:
+            raise ConfigError(f"precision must be one of {PRECISIONS}, got {self.precision!r}")
         if self.dcf_cell < 1 or self.dcf_template_area < 16 * self.dcf_cell**2:
             raise ConfigError("dcf_template_area must hold at least 4x4 cells")
         if self.scale_count < 3 or self.scale_step <= 1:

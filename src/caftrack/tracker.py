@@ -41,10 +41,6 @@ from .warping import ASPECT, SCALE, box_to_state, state_to_box, warp_patches
 from .weights import load_autoencoders
 from .window_classifiers import Detection, WindowClassifiers
 
-#: the auto-encoder classifiers (paper III.B), by name, and their rows in the paper's tracker
-AE_CHANNELS = CHANNELS
-CHANNEL_INDEX = {c: i for i, c in enumerate(CHANNELS)}
-
 
 def tracker_name(cfg: CAFConfig) -> str:
     """``caf`` / ``caf-<fusion>`` for the paper's tracker and its ablations, ``caf-plus`` otherwise."""
@@ -81,14 +77,14 @@ class CAFTracker(Tracker):
     def _active(self) -> list[str]:
         """The auto-encoder classifiers that run (one for fusion = gray / gradient)."""
         f = self.config.fusion
-        if f in CHANNEL_INDEX:
+        if f in CHANNELS:
             return [f]
-        return [c for c in self.config.classifiers if c in CHANNEL_INDEX]
+        return [c for c in self.config.classifiers if c in CHANNELS]
 
     def _rows(self) -> list[str]:
         """Names of the rows of the confidence matrix: the paper's two, then caf-plus's others."""
-        if self.config.fusion in CHANNEL_INDEX:
-            return list(AE_CHANNELS)
+        if self.config.fusion in CHANNELS:
+            return list(CHANNELS)
         return list(self.config.classifiers)
 
     def _ae_confidences(self, patches: torch.Tensor, conf: torch.Tensor, rows: list[str]) -> dict[str, float]:
@@ -127,7 +123,7 @@ class CAFTracker(Tracker):
         box = validate_box(box, frame.shape)
         self._gen = torch.Generator().manual_seed(int(cfg.seed))
         self._classifiers: dict[str, Classifier] = {
-            ch: Classifier(self._autoencoders[ch], self._gen) for ch in AE_CHANNELS}
+            ch: Classifier(self._autoencoders[ch], self._gen) for ch in CHANNELS}
         state = box_to_state(box, cfg.patch_size)
         pos = warp_patches(gray, first_frame_positive_states(state, cfg.init_positives), cfg.patch_size)
         neg = negative_patches(gray, state, cfg.init_negatives, self._gen, cfg.negative_spread,
@@ -141,7 +137,7 @@ class CAFTracker(Tracker):
         self._estimate = state.clone()
         self._drift = torch.zeros(6, dtype=torch.float64)
         self._window: WindowClassifiers | None = None
-        if any(c not in CHANNEL_INDEX for c in self._rows()) or cfg.scale_filter:
+        if any(c not in CHANNELS for c in self._rows()) or cfg.scale_filter:
             self._window = WindowClassifiers(cfg, _as_uint8(frame), box, state)
 
     def _propagate(self, previous: torch.Tensor, detection: Detection | None) -> torch.Tensor:
@@ -152,10 +148,10 @@ class CAFTracker(Tracker):
         if cfg.relative_translation_std or cfg.relative_scale_std or cfg.relative_aspect_std:
             std = transition_std(previous, cfg.relative_translation_std, cfg.relative_scale_std,
                                  cfg.relative_aspect_std, cfg.patch_size)
-            std = std + torch.as_tensor(cfg.transition_std, dtype=torch.float64)
+            std = std + self._pf.std  # the configured absolute part (zeros in caf-plus)
         if cfg.velocity:
             drift = self._drift
-        states = self._pf.propagate(std, drift) if (std is not None or drift is not None) else self._pf.propagate()
+        states = self._pf.propagate(std, drift)
         if cfg.seed_fraction and detection is not None and detection.peak is not None:
             k = int(round(cfg.seed_fraction * cfg.num_particles))
             states[:k] = seed_states(previous, tuple(detection.peak), k, cfg.seed_std, cfg.relative_scale_std,
@@ -198,7 +194,7 @@ class CAFTracker(Tracker):
         t3 = time.perf_counter()
         if window is not None and window.scale is not None:  # caf-plus: the DSST scale at the estimate
             size = state_to_box(previous, cfg.patch_size)[2:]
-            factor = window.scale_factor(frame, (float(estimate[0]), float(estimate[1])), size)
+            factor = window.scale.estimate(frame, (float(estimate[0]), float(estimate[1])), size)
             estimate[SCALE] = _clamp_scale(float(previous[SCALE]) * factor, cfg.patch_size,
                                            self._frame_shape, float(estimate[ASPECT]))
             self._pf.states[:, SCALE] = estimate[SCALE]

@@ -38,6 +38,7 @@ from . import features, training_data
 from .atomic import atomic_write_text
 from .autoencoder import LAYERS, DeepAutoEncoder
 from .channels import CHANNELS, Channel
+from .config import PRECISIONS
 from .errors import CaftrackError, OutputError, TrainingError
 from .seeds import check_seed
 from .sgd import weight_decay_sgd
@@ -112,8 +113,6 @@ class TrainConfig:
 
 #: the training schedules :func:`stage_modules` knows
 SCHEDULES = ("layerwise", "end-to-end")
-#: the precisions of :attr:`TrainConfig.precision`
-PRECISIONS = ("float32", "bfloat16")
 
 
 @contextmanager

@@ -9,7 +9,7 @@ holds the three for one target:
 * :meth:`~WindowClassifiers.detect`: cut the window, compute the filter's response and peak
   and the colour probability map (a :class:`Detection`);
 * :meth:`~WindowClassifiers.confidences`: one confidence row per classifier for the particles;
-* :meth:`~WindowClassifiers.scale_factor`: the scale change at the estimated centre;
+* ``scale`` (a :class:`~caftrack.scale_filter.ScaleFilter` or ``None``): the scale change at the estimated centre;
 * :meth:`~WindowClassifiers.learn`: blend the estimate's window into the three models.
 
 The window is the target plus ``padding`` x its mean side each way, resampled to about
@@ -68,7 +68,7 @@ class WindowClassifiers:
         c = cfg.dcf_cell
         self.template = (max(4, int(round(self.window0[0] * k / c))) * c,
                          max(4, int(round(self.window0[1] * k / c))) * c)
-        center = (x + (w - 1) / 2, y + (h - 1) / 2)
+        center = (float(state0[0]), float(state0[1]))  # the box centre (warping.box_to_state)
         window = self.window(center, 1.0)
         patch = window.cut(frame)
         self.dcf: CorrelationFilter | None = None
@@ -120,10 +120,6 @@ class WindowClassifiers:
             boxes = states_to_boxes(states, self.cfg.patch_size).numpy()
             out["color"] = torch.from_numpy(self.color.read(det.probability, det.window, boxes)).float()
         return out
-
-    def scale_factor(self, frame: np.ndarray, center: tuple[float, float], size: tuple[float, float]) -> float:
-        """The DSST scale change of the target of ``size`` at ``center`` (1 without a scale filter)."""
-        return 1.0 if self.scale is None else self.scale.estimate(frame, center, size)
 
     def learn(self, frame: np.ndarray, state: torch.Tensor, det: Detection) -> None:
         """Blend the window of the estimate ``state`` into the filter, the histograms and the scale model."""
