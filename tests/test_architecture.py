@@ -28,13 +28,14 @@ def _graph() -> dict[str, set[str]]:
             elif isinstance(node, ast.ImportFrom):
                 mod = ".".join(base[: len(base) - node.level + 1] + [node.module or ""]).strip(".") \
                     if node.level else node.module or ""
-                names = [mod] + [f"{mod}.{a.name}" for a in node.names]
+                # ``from X import Y``: the module X.Y if there is one, else X (Y is a name in X)
+                names = [f"{mod}.{a.name}" if f"{mod}.{a.name}" in mods else mod for a in node.names]
             else:
                 continue
             for n in names:
                 while n and n not in mods:
                     n = n.rpartition(".")[0]
-                if n and n not in (m, "caftrack"):
+                if n and n != m:  # edges into the package root count too
                     graph[m].add(n)
     return graph
 
@@ -85,9 +86,9 @@ def test_imports_flow_one_way():
         "core": {"foundation", "core", "baselines"},
         "baselines": {"foundation", "core", "baselines"},
         "io": {"foundation", "core", "io"},
-        "bench": {"foundation", "core", "baselines", "io", "bench"},
-        "cli": {"foundation", "core", "baselines", "io", "bench", "cli", "integrations"},
-        "integrations": {"foundation", "core", "baselines", "io", "bench", "cli", "integrations"},
+        "bench": {"package", "foundation", "core", "baselines", "io", "bench"},
+        "cli": {"package", "foundation", "core", "baselines", "io", "bench", "cli", "integrations"},
+        "integrations": {"package", "foundation", "core", "baselines", "io", "bench", "cli", "integrations"},
     }
     wrong = sorted(f"{m} -> {n}" for m, deps in g.items() for n in deps if layer(n) not in allowed[layer(m)])
     assert not wrong, wrong

@@ -21,6 +21,7 @@ import caftrack
 from caftrack import registry
 from caftrack.bench.datasets import load_otb_sequence
 from caftrack.bench.job_record import first_difference, job_fingerprint, sequence_fingerprint, tracker_fingerprint
+from caftrack.bench.layout import is_results_file
 from caftrack.cli import main
 from caftrack.io.results import read_boxes
 
@@ -41,10 +42,9 @@ def bench(data: Path, out: Path, *extra: str, trackers: str = TRACKERS, subset: 
 
 
 def boxes_files(runs: Path) -> dict[str, bytes]:
-    """Every results file (``<Seq>.txt``, outside stale/) and per-frame log, by relative path."""
-    return {str(p.relative_to(runs)): p.read_bytes() for p in sorted(runs.rglob("*"))
-            if p.is_file() and "stale" not in p.parts and p.name.count(".") == 1 and p.suffix in (".txt", ".csv")
-            and p.name != "errors.log"}
+    """Every results file (``<Seq>.txt``, by the layout's own rule), outside stale/, by relative path."""
+    return {str(p.relative_to(runs)): p.read_bytes() for p in sorted(runs.rglob("*.txt"))
+            if "stale" not in p.parts and is_results_file(p)}
 
 
 def last_invocation(runs: Path) -> dict:

@@ -18,6 +18,8 @@ import sys
 import time
 from pathlib import Path
 
+import pytest
+
 from caftrack.cli import main
 from test_bench_resume import boxes_files
 
@@ -100,3 +102,6 @@ def test_workers_return_results_and_the_client_writes_them(tmp_path):
     left = [p for p in worker_dir.rglob("*")
             if p.suffix in (".txt", ".csv", ".partial") or p.name.endswith(".job.json")]
     assert left == []  # the workers wrote no results of their own
+    if not hide:  # everything else held, but the workers could see the client's folder
+        pytest.skip("could not hide the client's folder from the workers (no unshare): the 'no shared folder' "
+                    "property is unchecked")

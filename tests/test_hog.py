@@ -43,10 +43,15 @@ def test_colour_uses_the_strongest_channel_and_batches_match():
     assert batch.shape == (2, 4, 6, NUM_CHANNELS)
     for i in range(2):
         assert np.allclose(batch[i], fhog(img[i], 4))
-    # a colour image whose only structure is in the red channel equals that channel's HOG
-    red = np.zeros((16, 24, 3), np.float32)
-    red[..., 2] = img[0, ..., 0]
-    assert np.allclose(fhog(red, 4), fhog(img[0, ..., 0], 4))
+    # each pixel takes the gradient of its strongest channel: a steep vertical ramp in red beats a
+    # gentle horizontal one in blue, so the HOG is the red channel's alone (a channel mean or a
+    # gray conversion would mix in the horizontal gradient)
+    yy, xx = np.mgrid[0:16, 0:24].astype(np.float32)
+    two = np.zeros((16, 24, 3), np.float32)
+    two[..., 0] = 3 * xx
+    two[..., 2] = 20 * yy
+    assert np.allclose(fhog(two, 4), fhog(20 * yy, 4))
+    assert not np.allclose(fhog(two.mean(axis=2), 4), fhog(20 * yy, 4))
 
 
 def test_rejects_sizes_that_are_not_whole_cells():

@@ -57,7 +57,7 @@ def test_tuned_frames_take_far_fewer_fresh_pages():
 
 @linux_only
 @pytest.mark.parametrize("env", [{"MALLOC_TRIM_THRESHOLD_": "1000000"}, {"MALLOC_MMAP_THRESHOLD_": "1000000"},
-                                 {"CAFTRACK_MALLOC_TUNING": "0"}])
+                                 {"CAFTRACK_MALLOC_TUNING": "0"}, {"LD_PRELOAD": "libc.so.6"}])
 def test_the_users_own_choice_is_left_alone(env):
     applied, _ = _probe(**env)
     assert not applied

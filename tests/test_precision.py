@@ -50,7 +50,9 @@ def test_bfloat16_tracking_is_deterministic_and_follows_the_target(clip):
     frames, gt = clip
     cfg = CAFConfig(precision="bfloat16", num_particles=300, threads=1, seed=3)
     a, b = (np.array([r.box for r, _ in CAFTracker(cfg).track(frames, gt[0])]) for _ in range(2))
+    f = np.array([r.box for r, _ in CAFTracker(cfg.replace(precision="float32")).track(frames, gt[0])])
     assert np.array_equal(a, b)
+    assert not np.array_equal(a, f)  # the option reaches the classifiers
     assert iou_many(a, gt).mean() > 0.6
 
 

@@ -56,8 +56,13 @@ def test_caf_boxes_are_unchanged(clip, fusion):
 
 def test_plus_preset_values_and_names():
     cfg = CAFConfig.plus()
-    for key, value in PLUS.items():
-        assert getattr(cfg, key) == value
+    documented = {  # docs/caf-plus.md "The levers" and its tuning table
+        "classifiers": ("gray", "gradient", "dcf", "color"), "num_particles": 400,
+        "relative_translation_std": 0.1, "relative_scale_std": 0.01, "relative_aspect_std": 0.0,
+        "transition_std": (0.0,) * 6, "velocity": 0.5, "seed_fraction": 0.25, "dcf_padding": 2.0,
+        "aspect_bound": 1.0, "scale_filter": True, "update_gate": 0.3, "keep_first_positives": True}
+    assert PLUS == documented
+    assert {k: getattr(cfg, k) for k in documented} == documented
     assert CAFTracker(cfg).name == "caf-plus" and CAFTracker().name == "caf"
     assert make_tracker("caf-plus").config == cfg
     assert make_tracker("caf-plus[num_particles=300]").config == cfg.replace(num_particles=300)
