@@ -107,6 +107,24 @@ def test_index_html_is_self_contained_with_every_section(report_dir):
         assert fps and float(fps.group(1)) > 0, name
 
 
+def test_a_report_without_plots_does_not_show_an_earlier_reports_plots(report_dir, tmp_path):
+    """Rewriting the same --out with --no-plots: the old PNGs stay on disk but the page says none
+    were drawn, and the fusion plot is drawn anew (not an earlier run's file)."""
+    out = tmp_path / "report"
+    shutil.copytree(report_dir, out)
+    fusion = out / "fusion" / "caf[num_particles=200]_CarDark-30.png"
+    fusion.write_bytes(b"stale")
+    runs = report_dir.parent / "runs"
+    assert main(["report", str(runs), "--out", str(out), "--no-plots"]) == 0
+    page = (out / "index.html").read_text(encoding="utf-8")
+    p = _Page()
+    p.feed(page)
+    assert (out / "plots" / "success_Overall.png").is_file()
+    assert not [s for s in p.srcs() if s.startswith("plots/")]
+    assert "Plots not drawn (--no-plots)." in page
+    assert fusion.read_bytes()[:4] == b"\x89PNG"
+
+
 def test_thumbnail_draws_scaled_boxes(tmp_path):
     import cv2
 

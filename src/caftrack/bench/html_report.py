@@ -27,13 +27,13 @@ from typing import Sequence as Seq
 
 import numpy as np
 
-from ..atomic import atomic_write_text
+from ..atomic import atomic_path, atomic_write_text
 from ..errors import CaftrackError
 from ..io.otb import ATTRIBUTE_NAMES, ATTRIBUTES
 from .datasets import Sequence, load_otb_sequence
 from .formats import find_results_file
 from .layout import JobFiles, data_folders, read_manifest
-from .report import NDIGITS, ROWS, ColumnKind, Report, _seed_stats, rank_scores
+from .report import NDIGITS, ROWS, SPEED_HEADER, ColumnKind, Report, fusion_file, plot_file, rank_scores, speed_rows
 from .scoring import Metric
 
 THUMB_WIDTH = 320
@@ -80,10 +80,9 @@ def _hex(rgb) -> str:
     return "#%02x%02x%02x" % tuple(rgb)
 
 
-def _img(src: str, alt: str, width: int | None = None, cls: str | None = None) -> str:
-    w = f' width="{width}"' if width else ""
+def _img(src: str, alt: str, cls: str | None = None) -> str:
     c = f' class="{cls}"' if cls else ""
-    return f'<img src="{_e(src)}" alt="{_e(alt)}"{w}{c}>'
+    return f'<img src="{_e(src)}" alt="{_e(alt)}"{c}>'
 
 
 def _score_cells(vals: Seq[float], ndigits: int = NDIGITS) -> list[str]:
@@ -109,20 +108,10 @@ def _table(report: Report, metric: Metric) -> str:
 
 
 def _speed_table(report: Report) -> str:
-    rows = []
-    for c in report.columns:
-        if c.kind is not ColumnKind.RUN:
-            continue  # published results carry no timings and no seeds
-        fps = "-" if math.isnan(c.fps) else f"{c.fps:.1f}"
-        if c.seed_scores:
-            am, asd, k = _seed_stats(c, Metric.AUC)
-            pm, psd, _ = _seed_stats(c, Metric.PRECISION)
-            cells = [fps, str(k), f"{am:.3f}", f"{asd:.3f}" if k > 1 else "-",
-                     f"{pm:.3f}", f"{psd:.3f}" if k > 1 else "-"]
-        else:
-            cells = [fps, "-", "-", "-", "-", "-"]
-        rows.append(f'<tr><td class="l">{_e(c.name)}</td>' + "".join(f"<td>{x}</td>" for x in cells) + "</tr>")
-    head = "".join(f"<th>{h}</th>" for h in ("mean frames/s", "seeds", "AUC mean", "AUC std", "P@20 mean", "P@20 std"))
+    rows = [f'<tr><td class="l">{_e(r[0])}</td>' + "".join(f"<td>{x}</td>" for x in r[1:]) + "</tr>"
+            for c, r in zip(report.columns, speed_rows(report))
+            if c.kind is ColumnKind.RUN]  # published results carry no timings and no seeds
+    head = "".join(f"<th>{h}</th>" for h in SPEED_HEADER)
     return f'<table><tr><th class="l">tracker</th>{head}</tr>{"".join(rows)}</table>'
 
 
@@ -152,11 +141,10 @@ def _load_sequences(names, runs, root, annotations) -> dict[str, Sequence]:
 
 
 def _thumbnail(image: np.ndarray, boxes, out: Path) -> None:
-    """``image`` scaled to :data:`THUMB_WIDTH` px with ``boxes`` = [(0-based box, RGB, width)]."""
+    """BGR ``image`` (``Sequence.read_frame``) scaled to :data:`THUMB_WIDTH` px with ``boxes`` =
+    [(0-based box, RGB, width)]."""
     import cv2
 
-    if image.ndim == 2:
-        image = cv2.cvtColor(image, cv2.COLOR_GRAY2BGR)
     scale = THUMB_WIDTH / image.shape[1]
     small = cv2.resize(image, (THUMB_WIDTH, max(1, int(round(image.shape[0] * scale)))), interpolation=cv2.INTER_AREA)
     for box, rgb, width in boxes:
@@ -165,13 +153,11 @@ def _thumbnail(image: np.ndarray, boxes, out: Path) -> None:
         x, y, w, h = (float(v) * scale for v in box)
         cv2.rectangle(small, (int(round(x)), int(round(y))), (int(round(x + w)), int(round(y + h))),
                       (int(rgb[2]), int(rgb[1]), int(rgb[0])), width, lineType=cv2.LINE_AA)
-    out.parent.mkdir(parents=True, exist_ok=True)
     ok, buf = cv2.imencode(".jpg", small, [cv2.IMWRITE_JPEG_QUALITY, 88])
     if not ok:  # pragma: no cover - OpenCV always encodes a uint8 BGR image
         raise CaftrackError(f"cannot encode thumbnail {out}")
-    tmp = out.with_name(f".{out.name}.tmp")
-    tmp.write_bytes(buf.tobytes())
-    os.replace(tmp, out)
+    with atomic_path(out, mkdir=True) as tmp:
+        tmp.write_bytes(buf.tobytes())
 
 
 def _best_cell(v: float, best: float) -> str:
@@ -247,9 +233,8 @@ def _fusion_section(report: Report, out: Path, runs, fusion_seqs) -> str:
             rows = read_track_log(p)
             if not any(math.isfinite(r.weight_gray) for r in rows):
                 continue
-            fname = f"fusion/{c.name}_{s}.png"
-            if not (out / fname).is_file():
-                plot_fusion_weights(rows, out / fname, title=f"{c.name}: fusion weights, {s}")
+            fname = fusion_file(c.name, s)  # drawn now: a file of an earlier report may be stale
+            plot_fusion_weights(rows, out / fname, title=f"{c.name}: fusion weights, {s}")
             figs.append(_plot_figure(out, fname, f"{c.name}, {s}"))
     if not figs:
         return '<p class="meta">No CAF per-frame logs with fusion weights in this run.</p>'
@@ -267,11 +252,13 @@ def write_html(
     annotations: str | os.PathLike | None = None,
     fusion_seqs: Seq[str] = (),
     title: str = "OTB one-pass evaluation",
+    plots: bool = True,
 ) -> Path:
     """Write ``out/index.html`` (and its thumbnails and fusion plots) for ``report``.
 
-    The success/precision plots are the ones :func:`~caftrack.bench.report.write_report` wrote
-    into ``out/plots`` (a section says so when there are none). Frames for the thumbnails come
+    With ``plots`` the success/precision plots are the ones :func:`~caftrack.bench.report.write_report`
+    wrote into ``out/plots`` with ``plots=True``; without, the page says they were not drawn (files
+    left in ``out/plots`` by an earlier report are not shown). Frames for the thumbnails come
     from ``root`` (default: the run's ``manifest.json``). Returns the page's path.
     """
     from importlib.metadata import PackageNotFoundError, version
@@ -296,9 +283,9 @@ def write_html(
     ]
     parts += [f'<p class="note">note: {_e(n)}</p>' for n in report.notes]
 
-    overall = _plot_figure(out, "plots/success_Overall.png", "Success plot, all sequences") + _plot_figure(
-        out, "plots/precision_Overall.png", "Precision plot, all sequences"
-    )
+    overall = "" if not plots else _plot_figure(
+        out, plot_file("success", "Overall"), "Success plot, all sequences") + _plot_figure(
+        out, plot_file("precision", "Overall"), "Precision plot, all sequences")
     parts.append("<h2>Success and precision (Figs. 4-5)</h2>")
     parts.append(f'<div class="plots">{overall}</div>' if overall
                  else '<p class="meta">Plots not drawn (--no-plots).</p>')
@@ -308,9 +295,9 @@ def write_html(
 
     pairs = []
     for row in ROWS[1:]:
-        if counts[row]:
+        if counts[row] and plots:
             pair = "".join(
-                _plot_figure(out, f"plots/{kind}_{row}.png", f"{kind}, {ATTRIBUTE_NAMES[row]} ({counts[row]})")
+                _plot_figure(out, plot_file(kind, row), f"{kind}, {ATTRIBUTE_NAMES[row]} ({counts[row]})")
                 for kind in ("success", "precision")
             )
             if pair:

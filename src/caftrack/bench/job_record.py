@@ -29,6 +29,7 @@ from ..atomic import atomic_write_text
 from ..errors import CaftrackError
 from ..io.results import read_boxes
 from ..io.track_log import read_track_log
+from ..training_data import array_digest, source_digest
 from .datasets import Sequence
 from .layout import JobFiles
 
@@ -37,15 +38,12 @@ NOT_RUN = "not run yet"
 
 
 def file_sha256(path: str | os.PathLike) -> str | None:
-    """SHA-256 of a file's bytes, ``None`` if it cannot be read."""
-    h = hashlib.sha256()
+    """SHA-256 of a file's bytes (:func:`~caftrack.training_data.source_digest`), ``None`` if it
+    cannot be read."""
     try:
-        with open(path, "rb") as fh:
-            for chunk in iter(lambda: fh.read(1 << 20), b""):
-                h.update(chunk)
+        return source_digest(Path(path))
     except OSError:
         return None
-    return h.hexdigest()
 
 
 def text_sha256(text: str) -> str:
@@ -92,7 +90,7 @@ def sequence_fingerprint(seq: Sequence) -> dict[str, Any]:
         "first": seq.frames[0].name,
         "last": seq.frames[-1].name,
         "images_sha256": text_sha256(json.dumps(files)),
-        "ground_truth_sha256": hashlib.sha256(gt.tobytes()).hexdigest(),
+        "ground_truth_sha256": array_digest(gt),
     }
 
 

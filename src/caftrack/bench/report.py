@@ -263,6 +263,35 @@ def _seed_stats(col: Column, metric: Metric | str) -> tuple[float, float, int]:
     return float(np.mean(vals)), float(np.std(vals, ddof=1)) if len(vals) > 1 else 0.0, len(vals)
 
 
+#: the columns of the speed table after the tracker's name
+SPEED_HEADER = ("mean frames/s", "seeds", "AUC mean", "AUC std", "P@20 mean", "P@20 std")
+
+
+def speed_rows(report: Report) -> list[list[str]]:
+    """One speed-table row per column: name, frames/s, seeds, mean and std of AUC and P@20."""
+    rows = []
+    for c in report.columns:
+        fps = "-" if math.isnan(c.fps) else f"{c.fps:.1f}"
+        if c.seed_scores:
+            am, asd, k = _seed_stats(c, Metric.AUC)
+            pm, psd, _ = _seed_stats(c, Metric.PRECISION)
+            rows.append([c.name, fps, str(k), f"{am:.3f}", f"{asd:.3f}" if k > 1 else "-",
+                         f"{pm:.3f}", f"{psd:.3f}" if k > 1 else "-"])
+        else:
+            rows.append([c.name, fps, "-", "-", "-", "-", "-"])
+    return rows
+
+
+def plot_file(kind: str, row: str) -> str:
+    """The report-relative file of the ``kind`` ("success" / "precision") plot of ``row``."""
+    return f"plots/{kind}_{row}.png"
+
+
+def fusion_file(tracker: str, sequence: str) -> str:
+    """The report-relative file of ``tracker``'s fusion-weight plot on ``sequence``."""
+    return f"fusion/{tracker}_{sequence}.png"
+
+
 def write_report(
     report: Report,
     out: str | os.PathLike,
@@ -291,19 +320,9 @@ def write_report(
 
     # speed and seeds
     md += ["## Speed and seeds", ""]
-    header = ["tracker", "mean frames/s", "seeds", "AUC mean", "AUC std", "P@20 mean", "P@20 std"]
-    rows, csv_rows = [], [header]
-    for c in report.columns:
-        fps = "-" if math.isnan(c.fps) else f"{c.fps:.1f}"
-        if c.seed_scores:
-            am, asd, k = _seed_stats(c, Metric.AUC)
-            pm, psd, _ = _seed_stats(c, Metric.PRECISION)
-            r = [c.name, fps, str(k), f"{am:.3f}", f"{asd:.3f}" if k > 1 else "-",
-                 f"{pm:.3f}", f"{psd:.3f}" if k > 1 else "-"]
-        else:
-            r = [c.name, fps, "-", "-", "-", "-", "-"]
-        rows.append(r)
-        csv_rows.append(r)
+    header = ["tracker", *SPEED_HEADER]
+    rows = speed_rows(report)
+    csv_rows = [header, *rows]
     md += [_md_table(header, rows), ""]
     buf = io.StringIO()
     csv.writer(buf, lineterminator="\n").writerows(csv_rows)
@@ -333,7 +352,7 @@ def write_report(
                     curves[c.name] = (
                         (cv.success, cv.auc) if kind == "success" else (cv.precision, cv.precision20)
                     )
-                fname = f"plots/{kind}_{row}.png"
+                fname = plot_file(kind, row)
                 plot_curves(curves, kind, out / fname, plot_title(kind, code, counts[row]))
                 md.append(f"![{kind} {row}]({fname})")
         md.append("")
@@ -353,7 +372,7 @@ def write_report(
                 if not p.is_file():
                     md.append(f"- {c.name} {s}: no per-frame log")
                     continue
-                fname = f"fusion/{c.name}_{s}.png"
+                fname = fusion_file(c.name, s)
                 plot_fusion_weights(read_track_log(p), out / fname, title=f"{c.name}: fusion weights, {s}")
                 md.append(f"![fusion {c.name} {s}]({fname})")
                 made += 1

@@ -117,9 +117,6 @@ class Job:
         fp = dict(self.fingerprint or fingerprint_of(self.tracker, self.sequence, self.seed))
         return job_state(self.files, len(self.sequence), fp, self.wants_log())
 
-    def done(self) -> bool:
-        return self.state() is None
-
 
 @dataclass(frozen=True)
 class JobResult:
@@ -131,9 +128,6 @@ class JobResult:
     """
 
     key: str
-    tracker: str
-    sequence: str
-    seed: int
     ok: bool
     frames: int = 0
     seconds: float = 0.0
@@ -146,7 +140,7 @@ class JobResult:
     @classmethod
     def failure(cls, job: Job, tb: str) -> "JobResult":
         """The result of a job that raised (or whose worker was lost) with traceback ``tb``."""
-        return cls(job.key, job.tracker, job.sequence.name, job.seed, ok=False, traceback=tb)
+        return cls(job.key, ok=False, traceback=tb)
 
 
 def fingerprint_of(tracker: str, sequence: Sequence, seed: int, _cache: dict | None = None) -> dict:
@@ -197,7 +191,7 @@ def run_job(job: Job) -> JobResult:
         if run.n_frames != len(seq):
             raise CaftrackError(f"{job.key}: tracker returned {run.n_frames} boxes for {len(seq)} frames")
         return JobResult(
-            job.key, job.tracker, seq.name, job.seed, ok=True, frames=run.n_frames,
+            job.key, ok=True, frames=run.n_frames,
             seconds=float(sum(r.seconds for r in run.rows)),
             boxes="".join(format_box_line(r.box) + "\n" for r in run.rows),
             times="".join(f"{r.seconds:.6f}\n" for r in run.rows),

@@ -36,5 +36,6 @@ def report(runs, published, annotations, root, out, fusion_seqs, no_plots, no_ht
     if not no_html:
         from ..bench.html_report import write_html
 
-        page = write_html(rep, out, runs=runs, root=root, annotations=annotations, fusion_seqs=seqs)
+        page = write_html(rep, out, runs=runs, root=root, annotations=annotations, fusion_seqs=seqs,
+                          plots=not no_plots)
         click.echo(f"page: {page}")
