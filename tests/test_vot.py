@@ -254,3 +254,25 @@ def test_check_line_grammar():
                 b"@@TRAX:state \"1,2,3,4\"", b"\xff\xfe", b"frame \"x\""):
         with pytest.raises(ValueError):
             check_line(bad)
+
+
+def test_request_images_of_every_kind_read_as_the_file_reader_reads_them():
+    """File, memory (RGB) and buffer images give the same BGR frame; a truncated buffer
+    is refused with the project's image check, as a truncated file is."""
+    _need_trax()
+    import cv2
+    import trax
+
+    from caftrack.errors import FrameError
+    from caftrack.integrations.vot import request_frame
+    from caftrack.io.frames import read_image
+
+    path = CLIP / "img" / "0001.jpg"
+    want = read_image(path)
+    want = cv2.cvtColor(want, cv2.COLOR_GRAY2BGR) if want.ndim == 2 else want
+    data = path.read_bytes()
+    rgb = cv2.cvtColor(want, cv2.COLOR_BGR2RGB)
+    for img in (trax.FileImage.create(str(path)), trax.BufferImage.create(data), trax.MemoryImage.create(rgb)):
+        assert np.array_equal(request_frame({"color": img}), want), type(img).__name__
+    with pytest.raises(FrameError, match="TraX buffer image is a truncated JPEG"):
+        request_frame({"color": trax.BufferImage.create(data[: len(data) // 2])})

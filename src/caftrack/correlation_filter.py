@@ -44,6 +44,11 @@ def gaussian_label(shape: tuple[int, int], sigma: float) -> np.ndarray:
     return np.exp(-0.5 * (dy[:, None] ** 2 + dx[None, :] ** 2) / sigma**2)
 
 
+#: rate of the running reference peak that maps the filter's response to [0, 1], and its floor
+REFERENCE_RATE = 0.05
+REFERENCE_FLOOR = 1e-3
+
+
 class CorrelationFilter:
     """One target's filter; ``cell`` pixels per feature cell of the template."""
 
@@ -60,7 +65,19 @@ class CorrelationFilter:
         self.hann = np.outer(np.hanning(self.shape[0] + 2)[1:-1], np.hanning(self.shape[1] + 2)[1:-1])
         self.a: np.ndarray | None = None
         self.b: np.ndarray | None = None
-        self.reference = 1.0
+        self.reference = 1.0  # replaced by the first detection's peak (first_peak)
+        self._reference_set = False
+
+    def first_peak(self, peak_value: float) -> None:
+        """The first detection's peak becomes the reference that :meth:`read` divides by (later calls: no-op)."""
+        if not self._reference_set:
+            self.reference = max(peak_value, REFERENCE_FLOOR)
+            self._reference_set = True
+
+    def follow_peak(self, peak_value: float) -> None:
+        """Blend a learned frame's peak into the reference (rate :data:`REFERENCE_RATE`, floored)."""
+        self.reference += REFERENCE_RATE * (peak_value - self.reference)
+        self.reference = max(self.reference, REFERENCE_FLOOR)
 
     def _spectrum(self, patch: np.ndarray) -> np.ndarray:
         feats = window_features(patch, self.cell) * self.hann[..., None]

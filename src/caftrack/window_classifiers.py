@@ -32,9 +32,6 @@ from .scale_filter import ScaleFilter
 from .search_window import SearchWindow, window_around
 from .warping import SCALE, state_to_box, states_to_boxes
 
-#: rate of the running reference peak that maps the filter's response to [0, 1]
-DCF_REFERENCE_RATE = 0.05
-
 
 @dataclass
 class Detection:
@@ -74,7 +71,6 @@ class WindowClassifiers:
         self.dcf: CorrelationFilter | None = None
         self.color: ColorModel | None = None
         self.scale: ScaleFilter | None = None
-        self._reference_set = False
         if "dcf" in cfg.classifiers:
             kx, ky = window.scale
             self.dcf = CorrelationFilter(self.template, (w * kx / c, h * ky / c), c, cfg.dcf_sigma_factor,
@@ -103,9 +99,7 @@ class WindowClassifiers:
         if self.dcf is not None:
             det.response = self.dcf.response(patch)
             det.peak, det.peak_value = self.dcf.peak(det.response, window)
-            if not self._reference_set:  # the first detection's peak is the first reference
-                self.dcf.reference = max(det.peak_value, 1e-3)
-                self._reference_set = True
+            self.dcf.first_peak(det.peak_value)
         if self.color is not None:
             det.probability = self.color.probability(patch)
         return det
@@ -130,8 +124,7 @@ class WindowClassifiers:
         patch = window.cut(frame)
         if self.dcf is not None:
             self.dcf.learn(patch, cfg.dcf_learning_rate)
-            self.dcf.reference += DCF_REFERENCE_RATE * (det.peak_value - self.dcf.reference)
-            self.dcf.reference = max(self.dcf.reference, 1e-3)
+            self.dcf.follow_peak(det.peak_value)
         if self.color is not None:
             self.color.learn(patch, window, box, cfg.color_learning_rate)
         if self.scale is not None:

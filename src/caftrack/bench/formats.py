@@ -39,6 +39,7 @@ from typing import Iterable
 
 from ..atomic import atomic_write_text
 from ..errors import DatasetError
+from .layout import job_dir, list_seeds, result_names, run_trackers
 
 FORMATS = ("otb", "got10k", "pysot")
 
@@ -143,8 +144,6 @@ def export_run(
 ) -> ExportSummary:
     """Copy the seed-``seed`` results of ``trackers`` (default: all) of the run folder ``runs``
     into ``out`` in layout ``fmt`` (``got10k`` or ``pysot``, or ``otb`` for a plain copy)."""
-    from .layout import is_results_file, job_dir, list_seeds, run_trackers
-
     check_format(fmt)
     runs, out = Path(runs), Path(out)
     if not runs.is_dir():
@@ -159,18 +158,16 @@ def export_run(
         src = job_dir(runs, t, seed)
         dst = out / _folder_name(t)
         done = []
-        for res in sorted(p for p in src.glob("*.txt") if is_results_file(p)):
-            name = res.name[:-4]
+        for name in result_names(src):
             if fmt == "got10k" and name in GOT10K_LEFT_OUT:
                 summary.notes.append(f"{t}/{name} left out: {GOT10K_LEFT_OUT[name]}")
                 continue
-            target = results_file(dst, name, fmt)
-            target.parent.mkdir(parents=True, exist_ok=True)
-            text = res.read_text(encoding="utf-8")
-            atomic_write_text(target, text if text.endswith("\n") or not text else text + "\n")
-            tsrc = src / f"{name}.times.txt"
+            text = (src / f"{name}.txt").read_text(encoding="utf-8")
+            atomic_write_text(results_file(dst, name, fmt), text if text.endswith("\n") or not text else text + "\n",
+                              mkdir=True)
+            tsrc = times_file(src, name, "otb")
             tdst = times_file(dst, name, fmt)
-            if tdst is not None and tsrc.is_file():
+            if tdst is not None and tsrc is not None and tsrc.is_file():
                 tdst.parent.mkdir(parents=True, exist_ok=True)
                 shutil.copyfile(tsrc, tdst)
             done.append(name)
