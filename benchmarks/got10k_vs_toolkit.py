@@ -51,7 +51,7 @@ def main() -> None:
     from got10k.utils.metrics import center_error, rect_iou
 
     from caftrack.bench.scoring import _repair, score_results_dir
-    from caftrack.boxes import from_otb, to_otb
+    from caftrack.foundation.boxes import from_otb, to_otb
     from caftrack.integrations.got10k import Got10kOTBDataset, experiment
     from caftrack.io.otb import otb_names
 

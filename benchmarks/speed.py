@@ -39,7 +39,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "src"))
 
 from caftrack.bench.datasets import load_folder_sequence, load_otb_sequence  # noqa: E402
-from caftrack.boxes import iou_many  # noqa: E402
+from caftrack.foundation.boxes import iou_many  # noqa: E402
 from caftrack.registry import make_tracker, split_top_level  # noqa: E402
 
 #: stage names in the order they happen; a tracker reports the ones it has in info["timings"]

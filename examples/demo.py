@@ -27,7 +27,7 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
 
     from caftrack import CAFTracker
-    from caftrack.errors import CaftrackError
+    from caftrack.foundation.errors import CaftrackError
     from caftrack.io.frames import open_source
     from caftrack.io.fusion_plot import plot_fusion_weights
     from caftrack.io.run_loop import run_tracker

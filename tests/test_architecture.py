@@ -1,5 +1,11 @@
-"""The package's import graph: no cycle, and imports flow one way (foundation -> tracker core ->
-io -> bench -> cli). Every import counts, lazy ones inside functions too (README "Where things are")."""
+"""The package's import graph: no cycle, and imports flow one way (README "Where things are").
+
+Layers, bottom to top: ``foundation`` (errors, boxes, images, atomic writes, the Tracker
+interface); ``config`` (``tracking/config.py``: every component's settings) and ``state``
+(``tracking/warping.py``: the particle state and patch warping) on it; ``classifiers``; the
+offline ``training`` and the ``tracking`` loop on the classifiers; ``baselines``; the
+``registry`` and the ``package`` root (the public API); ``io``; ``bench``; ``cli`` and
+``integrations``. Every import counts, lazy ones inside functions too."""
 
 from __future__ import annotations
 
@@ -7,11 +13,8 @@ import ast
 from pathlib import Path
 
 SRC = Path(__file__).resolve().parents[1] / "src"
-#: the tracker core: the paper's parts, their training and weights, the presets and names
-CORE = {"features", "autoencoder", "classifier", "warping", "particle_filter", "fusion", "samples", "tracker",
-        "config", "hog", "correlation_filter", "scale_filter", "color_model", "motion", "search_window", "sgd",
-        "window_classifiers", "running_average",
-        "weights", "training", "training_data", "registry"}
+#: modules of the tracking package that sit below the classifiers (they import no classifier)
+LOW_TRACKING = {"caftrack.tracking.config": "config", "caftrack.tracking.warping": "state"}
 
 
 def _graph() -> dict[str, set[str]]:
@@ -43,7 +46,7 @@ def _graph() -> dict[str, set[str]]:
 def test_graph_sees_lazy_imports():
     g = _graph()
     assert "caftrack.io.run_loop" in g["caftrack.bench.runner"]  # imported inside run_job
-    assert "caftrack.tracker" in g["caftrack.registry"]  # imported inside a factory
+    assert "caftrack.tracking.tracker" in g["caftrack.registry"]  # imported inside a factory
 
 
 def test_no_import_cycle():
@@ -67,28 +70,50 @@ def test_no_import_cycle():
             visit(m)
 
 
+def layer(m: str) -> str:
+    parts = m.split(".")
+    if len(parts) == 1:
+        return "package"  # caftrack/__init__.py: the public API
+    if m in LOW_TRACKING:
+        return LOW_TRACKING[m]
+    return parts[1]
+
+
+#: layer -> the layers it may import
+ALLOWED = {
+    "foundation": {"foundation"},
+    "config": {"foundation", "config"},
+    "state": {"foundation", "state"},
+    "classifiers": {"foundation", "config", "state", "classifiers"},
+    "training": {"foundation", "config", "classifiers", "training"},
+    "tracking": {"foundation", "config", "state", "classifiers", "tracking"},
+    "baselines": {"foundation", "classifiers", "baselines"},
+    "registry": {"foundation", "config", "tracking", "baselines"},
+    "package": {"foundation", "config", "tracking", "registry"},
+    "io": {"foundation", "io"},
+    "bench": {"package", "foundation", "config", "classifiers", "training", "registry", "io", "bench"},
+}
+ALLOWED["cli"] = ALLOWED["integrations"] = set(ALLOWED) | {"cli", "integrations"}
+
+
+def test_layers_name_every_module():
+    assert layer("caftrack.tracking.tracker") == "tracking" and layer("caftrack.foundation.boxes") == "foundation"
+    assert layer("caftrack.tracking.warping") == "state" and layer("caftrack.classifiers.hog") == "classifiers"
+    assert layer("caftrack.io.otb") == "io" and layer("caftrack.bench") == "bench"
+    unknown = sorted(m for m in _graph() if layer(m) not in ALLOWED)
+    assert not unknown, unknown
+
+
 def test_imports_flow_one_way():
     g = _graph()
-
-    def layer(m: str) -> str:
-        parts = m.split(".")
-        if len(parts) == 1:
-            return "package"  # caftrack/__init__.py: the public API
-        if parts[1] in ("io", "bench", "cli", "integrations", "baselines"):
-            return parts[1]
-        return "core" if parts[1] in CORE else "foundation"
-
-    assert layer("caftrack.tracker") == "core" and layer("caftrack.boxes") == "foundation"
-    assert layer("caftrack.io.otb") == "io" and layer("caftrack.bench") == "bench"
-    allowed = {
-        "package": {"foundation", "core"},
-        "foundation": {"foundation"},
-        "core": {"foundation", "core", "baselines"},
-        "baselines": {"foundation", "core", "baselines"},
-        "io": {"foundation", "core", "io"},
-        "bench": {"package", "foundation", "core", "baselines", "io", "bench"},
-        "cli": {"package", "foundation", "core", "baselines", "io", "bench", "cli", "integrations"},
-        "integrations": {"package", "foundation", "core", "baselines", "io", "bench", "cli", "integrations"},
-    }
-    wrong = sorted(f"{m} -> {n}" for m, deps in g.items() for n in deps if layer(n) not in allowed[layer(m)])
+    wrong = sorted(f"{m} -> {n}" for m, deps in g.items() for n in deps if layer(n) not in ALLOWED[layer(m)])
     assert not wrong, wrong
+
+
+def test_package_root_holds_only_the_public_api_and_subpackages():
+    root = SRC / "caftrack"
+    modules = sorted(p.name for p in root.glob("*.py"))
+    assert modules == ["__init__.py", "registry.py"], modules
+    packages = sorted(p.name for p in root.iterdir() if p.is_dir() and (p / "__init__.py").exists())
+    assert packages == ["baselines", "bench", "classifiers", "cli", "foundation", "integrations", "io", "tracking",
+                        "training"], packages

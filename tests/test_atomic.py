@@ -1,4 +1,4 @@
-"""caftrack.atomic: temporary file in the same folder, then os.replace."""
+"""caftrack.foundation.atomic: temporary file in the same folder, then os.replace."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import stat
 
 import pytest
 
-from caftrack.atomic import atomic_path, atomic_write_text
+from caftrack.foundation.atomic import atomic_path, atomic_write_text
 
 
 def test_target_appears_only_on_success(tmp_path):

@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 from caftrack.baselines import KINDS, OpenCVTracker
-from caftrack.boxes import iou
-from caftrack.errors import CaftrackError
+from caftrack.foundation.boxes import iou
+from caftrack.foundation.errors import CaftrackError
 
 from synthetic import frames
 

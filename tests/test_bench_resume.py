@@ -121,7 +121,7 @@ def test_fingerprint_holds_the_full_config_the_weights_and_the_sequence(data, tm
     new = job_fingerprint(tracker_fingerprint("caf"), sequence_fingerprint(seq), 0)
     assert first_difference(old, new) == "tracker.config.num_particles: 1000 -> 600"
     weights = tmp_path / "w.safetensors"
-    shutil.copy(caftrack.weights.shipped_weights_path(), weights)
+    shutil.copy(caftrack.classifiers.autoencoder.weights.shipped_weights_path(), weights)
     other = tracker_fingerprint(f"caf[weights={weights}]")
     assert other["weights_sha256"] == caf["weights_sha256"]  # same bytes, same fingerprint part
     raw = bytearray(weights.read_bytes())

@@ -16,9 +16,9 @@ import cv2
 import numpy as np
 import pytest
 
-from caftrack.boxes import iou_many
 from caftrack.cli import main
-from caftrack.interface import Tracker, TrackResult
+from caftrack.foundation.boxes import iou_many
+from caftrack.foundation.interface import Tracker, TrackResult
 from caftrack.io.frames import read_ground_truth
 from caftrack.io.results import read_boxes
 from caftrack.io.track_log import read_track_log
@@ -250,7 +250,7 @@ def test_real_tracker_end_to_end(tmp_path, capfd):
     then the same run with ``--weights`` naming a copy of them gives the same boxes."""
     import shutil
 
-    from caftrack.weights import shipped_weights_path
+    from caftrack.classifiers.autoencoder.weights import shipped_weights_path
 
     out, log, vid = tmp_path / "b.txt", tmp_path / "f.csv", tmp_path / "v.mp4"
     code, so, err = run(["track", CLIP, "--frames", 5, "--particles", 200, "--out", out, "--log", log,
@@ -292,7 +292,7 @@ def test_demo_script_writes_its_four_outputs(tmp_path, monkeypatch, capfd):
 def test_demo_script_with_stand_in_tracker(tmp_path, monkeypatch, capfd):
     import caftrack
 
-    monkeypatch.setitem(vars(caftrack), "CAFTracker", StubTracker)  # not setattr: that would import caftrack.tracker
+    monkeypatch.setitem(vars(caftrack), "CAFTracker", StubTracker)  # not setattr: imports caftrack.tracking.tracker
     monkeypatch.setattr(sys, "argv", ["demo.py", "--out", str(tmp_path / "d"), "--frames", "8"])
     with pytest.raises(SystemExit) as ei:
         runpy.run_path(str(ROOT / "examples" / "demo.py"), run_name="__main__")

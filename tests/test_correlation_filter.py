@@ -4,8 +4,8 @@ import cv2
 import numpy as np
 import pytest
 
-from caftrack.correlation_filter import CorrelationFilter, gaussian_label, window_features
-from caftrack.search_window import window_around
+from caftrack.classifiers.correlation_filter import CorrelationFilter, gaussian_label, window_features
+from caftrack.classifiers.search_window import window_around
 
 
 def _scene(shift=(0, 0), seed=0):

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from caftrack.bench import datasets as D
-from caftrack.errors import AnnotationError, DatasetError, FrameError, FrameRangeError
+from caftrack.foundation.errors import AnnotationError, DatasetError, FrameError, FrameRangeError
 from caftrack.io import otb
 from caftrack.io.frames import open_source
 from caftrack.io.results import read_boxes

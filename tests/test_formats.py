@@ -12,7 +12,7 @@ import pytest
 
 from caftrack.bench.formats import GOT10K_LEFT_OUT, export_run, file_name, target_name, times_file
 from caftrack.cli import main
-from caftrack.errors import DatasetError
+from caftrack.foundation.errors import DatasetError
 
 ROOT = Path(__file__).resolve().parents[1]
 CLIP = ROOT / "data" / "clips" / "CarDark-100"

@@ -9,7 +9,7 @@ import cv2
 import numpy as np
 import pytest
 
-from caftrack.errors import AnnotationError, FrameError
+from caftrack.foundation.errors import AnnotationError, FrameError
 from caftrack.io.frames import ImageFolderSource, VideoSource, open_source, read_ground_truth, read_image
 
 CLIP = Path(__file__).resolve().parents[1] / "data" / "clips" / "CarDark-100"
@@ -196,7 +196,7 @@ def test_jogging_folder_is_jogging_1(tmp_path):
 
 
 def test_otb_target_whose_images_do_not_fit_its_range_raises(tmp_path):
-    from caftrack.errors import DatasetError
+    from caftrack.foundation.errors import DatasetError
 
     d = _otb_folder(tmp_path, "David", 1, 400, {"groundtruth_rect.txt": _gt_rows(471)})
     with pytest.raises(DatasetError, match="David"):

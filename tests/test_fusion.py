@@ -4,7 +4,7 @@
 import pytest
 import torch
 
-from caftrack.fusion import adaptive_weights, fixed_weights, fuse, state_mean_variance, top_count
+from caftrack.tracking.fusion import adaptive_weights, fixed_weights, fuse, state_mean_variance, top_count
 
 
 def _states(xs):

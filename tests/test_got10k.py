@@ -67,7 +67,7 @@ def test_report_on_published_results_explains_the_difference(shared_dir, tmp_pat
     """TLD's published files mark lost frames NaN: the toolkit carries the previous box over
     them, got10k scores them as failures. After the toolkit's repair, got10k agrees."""
     from caftrack.bench.scoring import _repair
-    from caftrack.boxes import from_otb, to_otb
+    from caftrack.foundation.boxes import from_otb, to_otb
     from caftrack.io.results import read_boxes
 
     otb = shared_dir / "data" / "otb"

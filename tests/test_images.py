@@ -1,4 +1,4 @@
-"""The one image check behind every reader (caftrack.images): truncated JPEG / PNG / BMP and
+"""The one image check behind every reader (caftrack.foundation.images): truncated JPEG / PNG / BMP and
 empty files are refused with a FrameError naming the file, where OpenCV alone decodes a
 truncated JPEG into a partly gray frame. Fixtures are made here from the bundled clip."""
 
@@ -12,10 +12,10 @@ import numpy as np
 import pytest
 
 from caftrack.bench.datasets import load_folder_sequence
-from caftrack.errors import FrameError, TrainingError
-from caftrack.images import check_image_bytes, decode_image
+from caftrack.foundation.errors import FrameError, TrainingError
+from caftrack.foundation.images import check_image_bytes, decode_image
 from caftrack.io.frames import read_image
-from caftrack.training_data import load_gray_images
+from caftrack.training.data import load_gray_images
 
 CLIP = Path(__file__).resolve().parents[1] / "data" / "clips" / "CarDark-100"
 FRAME = CLIP / "img" / "0010.jpg"

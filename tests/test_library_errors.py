@@ -7,9 +7,9 @@ import pytest
 
 from caftrack import CAFConfig, CAFTracker
 from caftrack.baselines.opencv import OpenCVTracker
-from caftrack.boxes import as_box
-from caftrack.errors import BoxError, CaftrackError, ConfigError, FrameError
-from caftrack.seeds import SEED_MAX, check_seed
+from caftrack.foundation.boxes import as_box
+from caftrack.foundation.errors import BoxError, CaftrackError, ConfigError, FrameError
+from caftrack.foundation.seeds import SEED_MAX, check_seed
 
 BOX = (10.0, 10.0, 20.0, 20.0)
 FRAME = np.full((60, 80, 3), 90, np.uint8)

@@ -18,8 +18,8 @@ import resource, sys
 import cv2
 from pathlib import Path
 from caftrack import CAFConfig, CAFTracker
-from caftrack.boxes import parse_box
-from caftrack.malloc_tuning import keep_frame_buffers
+from caftrack.foundation.boxes import parse_box
+from caftrack.tracking.malloc_tuning import keep_frame_buffers
 clip = Path(sys.argv[1])
 frames = [cv2.imread(str(p)) for p in sorted((clip / "img").glob("*.jpg"))[:26]]
 x, y, w, h = parse_box((clip / "groundtruth_rect.txt").read_text().splitlines()[0])
@@ -64,7 +64,7 @@ def test_the_users_own_choice_is_left_alone(env):
 
 
 def test_applied_once_and_the_answer_is_kept(monkeypatch):
-    from caftrack import malloc_tuning
+    from caftrack.tracking import malloc_tuning
 
     calls = []
     monkeypatch.setattr(malloc_tuning, "_state", {})

@@ -5,7 +5,7 @@ import math
 import pytest
 import torch
 
-from caftrack.particle_filter import ParticleFilter, likelihood, log_likelihood
+from caftrack.tracking.particle_filter import ParticleFilter, likelihood, log_likelihood
 
 
 def test_eq9_hand_computed():

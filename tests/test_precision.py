@@ -14,11 +14,11 @@ import torch
 
 from caftrack import CAFConfig, CAFTracker
 from caftrack.bench.datasets import load_folder_sequence
-from caftrack.boxes import iou_many
-from caftrack.classifier import Classifier
-from caftrack.errors import ConfigError, TrainingError
-from caftrack.training import TrainConfig, train_autoencoders
-from caftrack.weights import load_autoencoders
+from caftrack.classifiers.autoencoder.classifier import Classifier
+from caftrack.classifiers.autoencoder.weights import load_autoencoders
+from caftrack.foundation.boxes import iou_many
+from caftrack.foundation.errors import ConfigError, TrainingError
+from caftrack.training.train import TrainConfig, train_autoencoders
 
 FIXTURE = Path(__file__).parent / "fixtures" / "cifar10-test-gray-500.npy"
 CLIP = Path(__file__).resolve().parents[1] / "data" / "clips" / "CarDark-100"

@@ -5,7 +5,7 @@ import os
 import numpy as np
 import pytest
 
-from caftrack.errors import AnnotationError
+from caftrack.foundation.errors import AnnotationError
 from caftrack.io.results import format_box_line, read_boxes, write_boxes
 
 

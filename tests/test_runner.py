@@ -197,7 +197,7 @@ def test_caf_run_logs_fusion_weights(data, tmp_path, monkeypatch):
     from caftrack import registry
     from caftrack.bench.datasets import load_otb_sequence
     from caftrack.bench.runner import run_benchmark
-    from caftrack.tracker import CAFTracker
+    from caftrack.tracking.tracker import CAFTracker
 
     CAFTracker(num_particles=200)  # the shipped weights load (a broken constructor fails here)
     monkeypatch.setitem(registry.TRACKERS, "caf", lambda seed=0, threads=None: CAFTracker(num_particles=200, seed=seed))

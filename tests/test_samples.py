@@ -5,7 +5,7 @@ import math
 import pytest
 import torch
 
-from caftrack.samples import SamplePool, first_frame_positive_states, negative_states
+from caftrack.classifiers.autoencoder.samples import SamplePool, first_frame_positive_states, negative_states
 
 
 def test_first_frame_positives_are_the_target_and_its_one_pixel_shifts():

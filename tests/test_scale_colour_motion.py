@@ -8,11 +8,11 @@ import numpy as np
 import pytest
 import torch
 
-from caftrack.color_model import ColorModel, bin_indices
-from caftrack.motion import bound_aspect, seed_states, target_size, transition_std, velocity
-from caftrack.scale_filter import ScaleFilter
-from caftrack.search_window import cut_patch, window_around
-from caftrack.warping import box_to_state, state_to_box, states_to_boxes
+from caftrack.classifiers.color_model import ColorModel, bin_indices
+from caftrack.classifiers.scale_filter import ScaleFilter
+from caftrack.classifiers.search_window import cut_patch, window_around
+from caftrack.tracking.motion import bound_aspect, seed_states, target_size, transition_std, velocity
+from caftrack.tracking.warping import box_to_state, state_to_box, states_to_boxes
 
 
 def _textured(scale: float, seed: int = 0):

@@ -16,7 +16,7 @@ from caftrack.bench.scoring import (
     score_tracker_boxes,
 )
 from caftrack.cli import main
-from caftrack.errors import AnnotationError, CaftrackError, DatasetError
+from caftrack.foundation.errors import AnnotationError, CaftrackError, DatasetError
 from caftrack.io.results import read_boxes, write_boxes
 
 BOX = (0.0, 0.0, 10.0, 10.0)

@@ -8,8 +8,8 @@ import os
 import numpy as np
 import pytest
 
-from caftrack.errors import AnnotationError
-from caftrack.interface import TrackResult
+from caftrack.foundation.errors import AnnotationError
+from caftrack.foundation.interface import TrackResult
 from caftrack.io.fusion_plot import plot_fusion_weights
 from caftrack.io.track_log import COLUMNS, LogRow, read_track_log, row_from_result, write_track_log
 
@@ -117,7 +117,7 @@ def test_fusion_plot_other_inputs(tmp_path):
 
 
 def test_caf_plus_weights_round_trip_and_old_logs_still_read(tmp_path):
-    from caftrack.interface import TrackResult
+    from caftrack.foundation.interface import TrackResult
 
     res = TrackResult((1.0, 2.0, 3.0, 4.0), 0.7, {"weight_gray": 0.1, "weight_gradient": 0.2, "weight_dcf": 0.6,
                                                    "weight_color": 0.1, "updated": True})

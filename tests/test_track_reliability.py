@@ -14,7 +14,7 @@ from pathlib import Path
 
 import pytest
 
-from caftrack.errors import OutputError
+from caftrack.foundation.errors import OutputError
 from caftrack.io.frames import open_source
 from caftrack.io.results import read_boxes
 from caftrack.io.run_loop import run_tracker

@@ -7,8 +7,8 @@ import pytest
 
 from caftrack import CAFTracker
 from caftrack.bench.datasets import load_folder_sequence
-from caftrack.boxes import iou_many
-from caftrack.errors import BoxError, FrameError
+from caftrack.foundation.boxes import iou_many
+from caftrack.foundation.errors import BoxError, FrameError
 
 CLIP = Path(__file__).resolve().parents[1] / "data" / "clips" / "CarDark-100"
 

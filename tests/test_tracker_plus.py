@@ -16,9 +16,9 @@ import pytest
 
 from caftrack import CAFConfig, CAFTracker
 from caftrack.bench.datasets import load_folder_sequence, load_otb_sequence
-from caftrack.boxes import iou_many
-from caftrack.config import PLUS
+from caftrack.foundation.boxes import iou_many
 from caftrack.registry import make_tracker
+from caftrack.tracking.config import PLUS
 
 ROOT = Path(__file__).resolve().parents[1]
 CLIP = ROOT / "data" / "clips" / "CarDark-100"

@@ -11,9 +11,9 @@ import torch
 from safetensors.torch import load_file
 
 from caftrack.cli import main
-from caftrack.errors import CaftrackError
-from caftrack.training import TrainConfig, train_autoencoders
-from caftrack.training_data import load_gray_images, sample_views
+from caftrack.foundation.errors import CaftrackError
+from caftrack.training.data import load_gray_images, sample_views
+from caftrack.training.train import TrainConfig, train_autoencoders
 
 FIXTURE = Path(__file__).parent / "fixtures" / "cifar10-test-gray-500.npy"
 TINY = dict(epochs=2, num_views=300, holdout=20, batch_size=50)

@@ -21,11 +21,11 @@ import torch
 from safetensors import safe_open
 from safetensors.torch import save
 
+from caftrack.classifiers.autoencoder.weights import canonical_bytes
 from caftrack.cli import main
-from caftrack.errors import TrainingError
-from caftrack.training import TrainConfig, train_autoencoders
-from caftrack.training_data import load_gray_images
-from caftrack.weights import canonical_bytes
+from caftrack.foundation.errors import TrainingError
+from caftrack.training.data import load_gray_images
+from caftrack.training.train import TrainConfig, train_autoencoders
 
 FIXTURE = Path(__file__).parent / "fixtures" / "cifar10-test-gray-500.npy"
 TINY = dict(epochs=2, num_views=300, holdout=20, batch_size=50)

@@ -6,7 +6,7 @@ import cv2
 import numpy as np
 import pytest
 
-from caftrack.errors import FrameError
+from caftrack.foundation.errors import FrameError
 from caftrack.io.video import GT_COLOR, TRACK_COLOR, AnnotatedVideoWriter
 
 

@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from caftrack.boxes import iou_many
+from caftrack.foundation.boxes import iou_many
 from caftrack.integrations.vot import check_line
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -263,7 +263,7 @@ def test_request_images_of_every_kind_read_as_the_file_reader_reads_them():
     import cv2
     import trax
 
-    from caftrack.errors import FrameError
+    from caftrack.foundation.errors import FrameError
     from caftrack.integrations.vot import request_frame
     from caftrack.io.frames import read_image
 

@@ -5,7 +5,7 @@ import math
 import pytest
 import torch
 
-from caftrack.warping import affine_matrices, box_to_state, state_to_box, warp_patches
+from caftrack.tracking.warping import affine_matrices, box_to_state, state_to_box, warp_patches
 
 
 def _linear_image(h=120, w=160):

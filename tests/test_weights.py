@@ -7,10 +7,15 @@ import pytest
 import torch
 from safetensors.torch import save_file
 
-from caftrack.autoencoder import DeepAutoEncoder
-from caftrack.errors import WeightsError
-from caftrack.training import channel_features
-from caftrack.weights import load_autoencoders, save_autoencoders, shipped_model_card, shipped_weights_path
+from caftrack.classifiers.autoencoder.network import DeepAutoEncoder
+from caftrack.classifiers.autoencoder.weights import (
+    load_autoencoders,
+    save_autoencoders,
+    shipped_model_card,
+    shipped_weights_path,
+)
+from caftrack.foundation.errors import WeightsError
+from caftrack.training.train import channel_features
 
 FIXTURE = Path(__file__).parent / "fixtures" / "cifar10-test-gray-500.npy"
 

@@ -9,10 +9,10 @@ Quick start::
     result = tracker.update(next_frame)    # TrackResult(box, confidence, info)
 """
 
-from .boxes import Box
-from .config import CAFConfig
-from .errors import CaftrackError
-from .interface import Tracker, TrackResult
+from .foundation.boxes import Box
+from .foundation.errors import CaftrackError
+from .foundation.interface import Tracker, TrackResult
+from .tracking.config import CAFConfig
 
 __version__ = "0.1.0"
 
@@ -21,7 +21,7 @@ __all__ = ["Box", "CAFConfig", "CAFTracker", "CaftrackError", "Tracker", "TrackR
 
 def __getattr__(name):  # lazy: importing caftrack does not import torch
     if name == "CAFTracker":
-        from .tracker import CAFTracker
+        from .tracking.tracker import CAFTracker
 
         return CAFTracker
     raise AttributeError(name)

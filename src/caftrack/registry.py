@@ -27,8 +27,8 @@ import ast
 from dataclasses import dataclass, field
 from typing import Any, Callable, Literal
 
-from .errors import CaftrackError, ConfigError
-from .interface import Tracker
+from .foundation.errors import CaftrackError, ConfigError
+from .foundation.interface import Tracker
 
 Factory = Callable[..., Tracker]
 Family = Literal["caf", "opencv"]
@@ -83,7 +83,7 @@ class TrackerSpec:
 
     def config(self, seed: int = 0, threads: int | None = None):
         """The :class:`~caftrack.config.CAFConfig` of a CAF spec (validated)."""
-        from .config import CAFConfig
+        from .tracking.config import CAFConfig
 
         if self.family != "caf":
             raise ConfigError(f"{self.base} is not a CAF tracker")
@@ -185,7 +185,7 @@ def check_names(names) -> list[str]:
 
 def _caf_factory(spec: TrackerSpec) -> Factory:
     def factory(seed: int = 0, threads: int | None = None) -> Tracker:
-        from .tracker import CAFTracker  # lazy: pulls in torch
+        from .tracking.tracker import CAFTracker  # lazy: pulls in torch
 
         return CAFTracker(spec.config(seed, threads))
 

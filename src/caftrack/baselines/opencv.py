@@ -32,9 +32,9 @@ from typing import Any, Callable
 
 import numpy as np
 
-from ..boxes import Box, validate_box
-from ..errors import CaftrackError, FrameError
-from ..interface import Tracker, TrackResult
+from ..foundation.boxes import Box, validate_box
+from ..foundation.errors import CaftrackError, FrameError
+from ..foundation.interface import Tracker, TrackResult
 
 
 def _cv2():

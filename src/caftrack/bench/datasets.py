@@ -20,8 +20,8 @@ from typing import Any, Iterable
 
 import numpy as np
 
-from ..errors import DatasetError, FrameError
-from ..images import image_files
+from ..foundation.errors import DatasetError, FrameError
+from ..foundation.images import image_files
 from ..io import otb
 from ..io.frames import ImageFolderSource
 from ..io.results import read_boxes

@@ -37,8 +37,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Iterable
 
-from ..atomic import atomic_write_text
-from ..errors import DatasetError
+from ..foundation.atomic import atomic_write_text
+from ..foundation.errors import DatasetError
 from .layout import job_dir, list_seeds, result_names, run_trackers
 
 FORMATS = ("otb", "got10k", "pysot")

@@ -27,8 +27,8 @@ from typing import Sequence as Seq
 
 import numpy as np
 
-from ..atomic import atomic_path, atomic_write_text
-from ..errors import CaftrackError
+from ..foundation.atomic import atomic_path, atomic_write_text
+from ..foundation.errors import CaftrackError
 from ..io.otb import ATTRIBUTE_NAMES, ATTRIBUTES
 from .datasets import Sequence, load_otb_sequence
 from .formats import find_results_file

@@ -25,11 +25,11 @@ from typing import Any
 
 import numpy as np
 
-from ..atomic import atomic_write_text
-from ..errors import CaftrackError
+from ..foundation.atomic import atomic_write_text
+from ..foundation.errors import CaftrackError
 from ..io.results import read_boxes
 from ..io.track_log import read_track_log
-from ..training_data import array_digest, source_digest
+from ..training.data import array_digest, source_digest
 from .datasets import Sequence
 from .layout import JobFiles
 
@@ -62,7 +62,7 @@ def tracker_fingerprint(name: str) -> dict[str, Any]:
 
     spec = parse(name)
     if spec.family == "caf":
-        from ..weights import shipped_weights_path
+        from ..classifiers.autoencoder.weights import shipped_weights_path
 
         cfg = spec.config(0).to_dict()
         for k in ("seed", "threads"):  # the seed is the job's; threads is how it ran, not what

@@ -35,8 +35,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Iterable, Mapping
 
-from ..atomic import atomic_write_text
-from ..errors import DatasetError, OutputError
+from ..foundation.atomic import atomic_write_text
+from ..foundation.errors import DatasetError, OutputError
 from ..io.otb import ATTRIBUTES
 
 MANIFEST = "manifest.json"

@@ -16,7 +16,7 @@ from typing import Literal, Mapping
 
 import numpy as np
 
-from ..atomic import atomic_path
+from ..foundation.atomic import atomic_path
 from .scoring import PRECISION_THRESHOLDS, SUCCESS_THRESHOLDS
 
 _STYLES = [("-", None), ("--", None), ("-.", None), (":", None)]

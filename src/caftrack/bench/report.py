@@ -34,8 +34,8 @@ from typing import Sequence as Seq
 
 import numpy as np
 
-from ..atomic import atomic_write_text
-from ..errors import CaftrackError, DatasetError
+from ..foundation.atomic import atomic_write_text
+from ..foundation.errors import CaftrackError, DatasetError
 from ..io import otb
 from ..io.otb import ATTRIBUTES
 from .formats import find_results_file

@@ -57,9 +57,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Generator, Mapping
 
-from ..atomic import atomic_write_text
-from ..errors import CaftrackError, DatasetError, OutputError
-from ..seeds import SEED_MAX
+from ..foundation.atomic import atomic_write_text
+from ..foundation.errors import CaftrackError, DatasetError, OutputError
+from ..foundation.seeds import SEED_MAX
 from .datasets import Sequence
 from .job_record import (
     NOT_RUN,

@@ -26,8 +26,8 @@ from typing import Iterable, Mapping
 
 import numpy as np
 
-from ..boxes import centers, iou_many, valid_ground_truth
-from ..errors import AnnotationError, CaftrackError, DatasetError
+from ..foundation.boxes import centers, iou_many, valid_ground_truth
+from ..foundation.errors import AnnotationError, CaftrackError, DatasetError
 from ..io import otb
 from ..io.otb import ATTRIBUTES
 from ..io.results import read_boxes

@@ -13,7 +13,7 @@ import sys
 
 import click
 
-from ..errors import CaftrackError
+from ..foundation.errors import CaftrackError
 
 #: command name -> (module, function) implementing it
 COMMANDS = {

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import click
 
-from ..errors import CaftrackError
+from ..foundation.errors import CaftrackError
 
 
 @click.command("bench")

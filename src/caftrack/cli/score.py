@@ -12,7 +12,7 @@ from pathlib import Path
 
 import click
 
-from ..errors import DatasetError
+from ..foundation.errors import DatasetError
 from ..io.otb import ATTRIBUTE_NAMES, ATTRIBUTES, annotation_folders
 
 

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import click
 
-from ..config import FUSIONS
+from ..tracking.config import FUSIONS
 
 
 @click.command("track")
@@ -52,12 +52,12 @@ def track(source, box_text, out, video, log, tracker_name, seed, fusion, weights
     1-based (OTB). A frame that cannot be read or changes size stops the run: the boxes tracked
     so far are written, then the command exits with status 2.
     """
-    from ..boxes import parse_box
-    from ..errors import BoxError, ConfigError
+    from ..foundation.boxes import parse_box
+    from ..foundation.errors import BoxError, ConfigError
+    from ..foundation.seeds import check_seed
     from ..io.frames import open_source
     from ..io.run_loop import run_tracker
     from ..registry import parse
-    from ..seeds import check_seed
 
     spec = parse(tracker_name)
     if seed is not None:
@@ -107,7 +107,7 @@ def make_tracker(name: str = "caf", **overrides):
     seed = int(overrides.pop("seed", 0))
     if spec.family != "caf":
         return registry.make_tracker(spec.name, seed=seed)
-    from ..tracker import CAFTracker
+    from ..tracking.tracker import CAFTracker
 
     tracker = CAFTracker(spec.config(seed).replace(**overrides))
     tracker.name = spec.name if not overrides else tracker.name

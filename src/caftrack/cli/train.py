@@ -59,7 +59,7 @@ def train(images, out_dir, prefix, epochs, batch_size, lr, weight_penalty, momen
     """Train the gray and gradient auto-encoders and write .safetensors + a JSON model card."""
     import torch
 
-    from ..training import TrainConfig, train_autoencoders
+    from ..training.train import TrainConfig, train_autoencoders
 
     cfg = TrainConfig(epochs=epochs, batch_size=batch_size, learning_rate=lr, weight_penalty=weight_penalty,
                       momentum=momentum, schedule=schedule, num_views=views, holdout=holdout, seed=seed,

@@ -28,9 +28,9 @@ from typing import Any, Iterable
 
 import numpy as np
 
-from ..boxes import as_box
-from ..errors import CaftrackError, DatasetError
-from ..interface import Tracker, TrackResult
+from ..foundation.boxes import as_box
+from ..foundation.errors import CaftrackError, DatasetError
+from ..foundation.interface import Tracker, TrackResult
 
 
 def _got10k() -> tuple[Any, Any]:
@@ -118,7 +118,7 @@ class Got10kOTBDataset:
 
     @classmethod
     def from_sequences(cls, sequences) -> "Got10kOTBDataset":
-        from ..boxes import to_otb
+        from ..foundation.boxes import to_otb
 
         seqs = list(sequences)
         annos = [np.array([to_otb(b) for b in s.ground_truth]) for s in seqs]
@@ -126,7 +126,7 @@ class Got10kOTBDataset:
 
     @classmethod
     def from_annotations(cls, annotations: str | os.PathLike, names: Iterable[str]) -> "Got10kOTBDataset":
-        from ..boxes import to_otb
+        from ..foundation.boxes import to_otb
         from ..io.otb import annotation_ground_truth
 
         names = list(names)

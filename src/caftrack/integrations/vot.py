@@ -61,7 +61,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import CaftrackError
+from ..foundation.errors import CaftrackError
 from ..io.track_log import WEIGHT_COLUMNS
 
 #: environment variable naming the tracker when none is given (``env_caftrack_tracker`` in trackers.ini)
@@ -218,7 +218,7 @@ def request_frame(images: dict) -> np.ndarray:
     import cv2
     import trax
 
-    from ..images import decode_image
+    from ..foundation.images import decode_image
     from ..io.frames import as_frame, read_image
 
     img = (images or {}).get("color")
@@ -298,7 +298,7 @@ def serve(
     error (the reason is logged on stderr and sent as ``trax.reason``). A bad tracker name or a
     missing ``vot-trax`` raises :class:`CaftrackError` before the handshake.
     """
-    from ..interface import TrackResult
+    from ..foundation.interface import TrackResult
     from ..registry import make_tracker, parse
 
     spec = parse(tracker)  # an unknown name fails here, as one line, before any TraX traffic

@@ -21,8 +21,8 @@ from typing import Iterable
 
 import numpy as np
 
-from ..atomic import atomic_write_text
-from ..errors import DatasetError
+from ..foundation.atomic import atomic_write_text
+from ..foundation.errors import DatasetError
 
 
 def _fmt(v: float) -> str:

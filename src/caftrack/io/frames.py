@@ -26,9 +26,9 @@ from typing import Iterator
 import cv2
 import numpy as np
 
-from ..boxes import Box, as_box
-from ..errors import AnnotationError, FrameError
-from ..images import image_files, read_image_file
+from ..foundation.boxes import Box, as_box
+from ..foundation.errors import AnnotationError, FrameError
+from ..foundation.images import image_files, read_image_file
 from . import otb
 from .results import read_boxes
 

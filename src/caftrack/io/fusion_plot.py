@@ -14,7 +14,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from ..atomic import atomic_path
+from ..foundation.atomic import atomic_path
 from .track_log import WEIGHT_COLUMNS, LogRow, read_track_log
 
 #: line colour and legend label of each fusion weight (the paper's Fig. 7 colours first)

@@ -40,8 +40,8 @@ from typing import Iterable, Mapping, Union
 
 import numpy as np
 
-from ..errors import AnnotationError, DatasetError, FrameRangeError
-from ..images import IMAGE_SUFFIXES, natural_key
+from ..foundation.errors import AnnotationError, DatasetError, FrameRangeError
+from ..foundation.images import IMAGE_SUFFIXES, natural_key
 from .results import read_boxes
 
 #: the 11 OTB attributes, in the order of the benchmark paper's tables

@@ -15,9 +15,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..atomic import atomic_write_text
-from ..boxes import from_otb, to_otb
-from ..errors import AnnotationError
+from ..foundation.atomic import atomic_write_text
+from ..foundation.boxes import from_otb, to_otb
+from ..foundation.errors import AnnotationError
 
 _SPLIT = re.compile(r"[,\s]+")
 

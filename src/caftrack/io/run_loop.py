@@ -29,10 +29,10 @@ from typing import Sequence
 
 import numpy as np
 
-from ..atomic import PartialFile
-from ..boxes import Box, iou_many, valid_ground_truth, validate_box
-from ..errors import BoxError, CaftrackError, FrameError, OutputError
-from ..interface import Tracker
+from ..foundation.atomic import PartialFile
+from ..foundation.boxes import Box, iou_many, valid_ground_truth, validate_box
+from ..foundation.errors import BoxError, CaftrackError, FrameError, OutputError
+from ..foundation.interface import Tracker
 from .frames import FrameSource
 from .results import format_box_line
 from .track_log import HEADER_LINE, LogRow, format_log_line, row_from_result

@@ -30,9 +30,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Iterable, Mapping
 
-from ..atomic import atomic_path
-from ..boxes import Box
-from ..errors import AnnotationError
+from ..foundation.atomic import atomic_path
+from ..foundation.boxes import Box
+from ..foundation.errors import AnnotationError
 
 COLUMNS: tuple[str, ...] = (
     "frame", "x0", "y0", "w", "h", "confidence", "weight_gray", "weight_gradient", "updated", "seconds",

@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import torch
 
-from .channels import Channel
+from ..classifiers.autoencoder.channels import Channel
 
 
 def top_count(num_particles: int, fraction: float) -> int:

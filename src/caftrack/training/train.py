@@ -34,15 +34,16 @@ import numpy as np
 import torch
 from safetensors.torch import load_file
 
-from . import features, training_data
-from .atomic import atomic_write_text
-from .autoencoder import LAYERS, DeepAutoEncoder
-from .channels import CHANNELS, Channel
-from .config import PRECISIONS
-from .errors import CaftrackError, OutputError, TrainingError
-from .seeds import check_seed
-from .sgd import weight_decay_sgd
-from .weights import save_autoencoders, save_tensors
+from ..classifiers.autoencoder import features
+from ..classifiers.autoencoder.channels import CHANNELS, Channel
+from ..classifiers.autoencoder.network import LAYERS, DeepAutoEncoder
+from ..classifiers.autoencoder.sgd import weight_decay_sgd
+from ..classifiers.autoencoder.weights import save_autoencoders, save_tensors
+from ..foundation.atomic import atomic_write_text
+from ..foundation.errors import CaftrackError, OutputError, TrainingError
+from ..foundation.seeds import check_seed
+from ..tracking.config import PRECISIONS
+from .data import array_digest, load_gray_images, sample_views, source_digest, split_holdout
 
 #: TrainConfig field -> the ``caftrack train`` option that sets it (for messages)
 OPTIONS = {"epochs": "--epochs", "batch_size": "--batch-size", "learning_rate": "--lr",
@@ -276,16 +277,16 @@ def train_channel(x: torch.Tensor, cfg: TrainConfig, channel: str, out_dir: Path
 def prepare_views(images: str | Path, cfg: TrainConfig,
                   prefix: str | None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(all images, held-out images, training views), all derived from ``cfg.seed``."""
-    gray_all = training_data.load_gray_images(images, prefix)
+    gray_all = load_gray_images(images, prefix)
     rng = np.random.default_rng(cfg.seed)
-    train_imgs, held = training_data.split_holdout(gray_all, cfg.holdout, rng)
-    views = training_data.sample_views(train_imgs, cfg.num_views, rng, cfg.crop_min)
+    train_imgs, held = split_holdout(gray_all, cfg.holdout, rng)
+    views = sample_views(train_imgs, cfg.num_views, rng, cfg.crop_min)
     return gray_all, held, views
 
 
 def _views_digest(views: np.ndarray, cfg: TrainConfig) -> str:
     settings = {k: v for k, v in asdict(cfg).items() if k != "channels"}
-    return training_data.array_digest(views) + json.dumps(settings, sort_keys=True)
+    return array_digest(views) + json.dumps(settings, sort_keys=True)
 
 
 def _channel_job(images, prefix, cfg: TrainConfig, channel: str, out: Path, resume: bool,
@@ -374,13 +375,13 @@ def train_autoencoders(images: str | Path, out_dir: str | Path, cfg: TrainConfig
         "weights_dtype": str(dtype).replace("torch.", ""),
         "data": {
             "source": Path(images).name,
-            "sha256": training_data.source_digest(images),
+            "sha256": source_digest(images),
             "prefix": prefix,
             "images": int(len(gray_all)),
             "holdout_images": int(len(held)),
             "training_images": int(len(gray_all) - len(held)),
             "views": int(cfg.num_views),
-            "views_sha256": training_data.array_digest(views),
+            "views_sha256": array_digest(views),
             "augmentation": f"first pass unchanged; then random horizontal flip + square crop of side "
                             f"U[{cfg.crop_min}, 1]*32 px resized to 32x32 (bilinear)",
         },

@@ -24,13 +24,13 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 
-from .boxes import Box
+from ..foundation.boxes import Box
+from ..tracking.config import CAFConfig
+from ..tracking.warping import SCALE, state_to_box, states_to_boxes
 from .color_model import ColorModel
-from .config import CAFConfig
 from .correlation_filter import CorrelationFilter
 from .scale_filter import ScaleFilter
 from .search_window import SearchWindow, window_around
-from .warping import SCALE, state_to_box, states_to_boxes
 
 
 @dataclass

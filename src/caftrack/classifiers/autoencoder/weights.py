@@ -21,9 +21,9 @@ import json
 from importlib import resources
 from pathlib import Path
 
-from .atomic import atomic_path
+from ...foundation.atomic import atomic_path
+from ...foundation.errors import WeightsError
 from .channels import CHANNELS
-from .errors import WeightsError
 
 SHIPPED_NAME = "caf-dae.safetensors"
 
@@ -104,7 +104,7 @@ def load_autoencoders(path: str | Path | None = None, channels: tuple[str, ...] 
     """Load the auto-encoders of ``channels`` from ``path`` (default: the shipped weights), as float32."""
     import torch
 
-    from .autoencoder import DeepAutoEncoder
+    from .network import DeepAutoEncoder
 
     path = Path(path) if path is not None else shipped_weights_path()
     tensors = read_tensors(path)

@@ -17,7 +17,7 @@ from collections import deque
 
 import torch
 
-from .warping import warp_patches
+from ...tracking.warping import warp_patches
 
 
 def first_frame_positive_states(state: torch.Tensor, count: int = 10) -> torch.Tensor:

@@ -25,21 +25,21 @@ import time
 import numpy as np
 import torch
 
-from .boxes import Box, validate_box
-from .channels import CHANNELS
-from .classifier import Classifier
+from ..classifiers.autoencoder.channels import CHANNELS
+from ..classifiers.autoencoder.classifier import Classifier
+from ..classifiers.autoencoder.features import channel_features, to_gray
+from ..classifiers.autoencoder.samples import SamplePool, first_frame_positive_states, negative_patches
+from ..classifiers.autoencoder.weights import load_autoencoders
+from ..classifiers.window_classifiers import Detection, WindowClassifiers
+from ..foundation.boxes import Box, validate_box
+from ..foundation.errors import CaftrackError, FrameError
+from ..foundation.interface import Tracker, TrackResult, check_frame
 from .config import CAFConfig
-from .errors import CaftrackError, FrameError
-from .features import channel_features, to_gray
 from .fusion import adaptive_weights, fixed_weights, fuse
-from .interface import Tracker, TrackResult, check_frame
 from .malloc_tuning import keep_frame_buffers
 from .motion import bound_aspect, seed_states, transition_std, velocity
 from .particle_filter import ParticleFilter
-from .samples import SamplePool, first_frame_positive_states, negative_patches
 from .warping import ASPECT, SCALE, box_to_state, state_to_box, warp_patches
-from .weights import load_autoencoders
-from .window_classifiers import Detection, WindowClassifiers
 
 
 def tracker_name(cfg: CAFConfig) -> str:

@@ -19,7 +19,7 @@ import functools
 import torch
 import torch.nn.functional as F
 
-from .boxes import Box, center
+from ..foundation.boxes import Box, center
 
 #: column of each parameter in a state row
 CX, CY, SCALE, ROTATION, ASPECT, SKEW = range(6)

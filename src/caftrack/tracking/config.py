@@ -13,8 +13,8 @@ import numbers
 from dataclasses import asdict, dataclass, fields, replace
 from typing import Literal
 
-from .errors import ConfigError
-from .seeds import check_seed
+from ..foundation.errors import ConfigError
+from ..foundation.seeds import check_seed
 
 Fusion = Literal["adaptive", "average", "gray", "gradient"]
 FUSIONS: tuple[str, ...] = ("adaptive", "average", "gray", "gradient")

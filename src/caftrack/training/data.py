@@ -22,8 +22,8 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from .errors import FrameError, TrainingError
-from .images import IMAGE_SUFFIXES, decode_image
+from ..foundation.errors import FrameError, TrainingError
+from ..foundation.images import IMAGE_SUFFIXES, decode_image
 
 
 def _decode(data: bytes, name: str) -> np.ndarray:

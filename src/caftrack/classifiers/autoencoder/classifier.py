@@ -14,7 +14,7 @@ import math
 import torch
 from torch import nn
 
-from .autoencoder import DeepAutoEncoder
+from .network import DeepAutoEncoder
 from .sgd import weight_decay_sgd
 
 
