@@ -35,7 +35,7 @@ def main(argv: list[str] | None = None) -> int:
     out: Path = args.out
     try:
         src = open_source(CLIP)
-        tracker = CAFTracker() if args.particles is None else CAFTracker(num_particles=args.particles)
+        tracker = CAFTracker() if args.particles is None else CAFTracker(particles__num_particles=args.particles)
         result = run_tracker(
             tracker, src, None, max_frames=args.frames,
             results_path=out / "cardark-boxes.txt", log_path=out / "cardark-frames.csv", video_path=out / "cardark.mp4",

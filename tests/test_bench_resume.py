@@ -112,22 +112,22 @@ def test_other_settings_are_rerun(data, reference, tmp_path, monkeypatch):
 def test_fingerprint_holds_the_full_config_the_weights_and_the_sequence(data, tmp_path, monkeypatch):
     seq = load_otb_sequence(data, "SynA", attributes=None)
     caf = tracker_fingerprint("caf")
-    assert caf["config"]["num_particles"] == 1000 and "seed" not in caf["config"] and "threads" not in caf["config"]
+    assert caf["config"]["particles"]["num_particles"] == 1000 and "seed" not in caf["config"] and "threads" not in caf["config"]
     assert len(caf["weights_sha256"]) == 64
     assert tracker_fingerprint("opencv-kcf") == {"name": "opencv-kcf", "family": "opencv", "opencv": cv2.__version__}
     old = job_fingerprint(caf, sequence_fingerprint(seq), 0)
     # the same registry name with other settings (a release changing an entry)
-    monkeypatch.setitem(registry.ENTRIES, "caf", registry.Entry("caf", {"num_particles": 600}, "paper"))
+    monkeypatch.setitem(registry.ENTRIES, "caf", registry.Entry("caf", {"particles.num_particles": 600}, "paper"))
     new = job_fingerprint(tracker_fingerprint("caf"), sequence_fingerprint(seq), 0)
-    assert first_difference(old, new) == "tracker.config.num_particles: 1000 -> 600"
+    assert first_difference(old, new) == "tracker.config.particles.num_particles: 1000 -> 600"
     weights = tmp_path / "w.safetensors"
     shutil.copy(caftrack.classifiers.autoencoder.weights.shipped_weights_path(), weights)
-    other = tracker_fingerprint(f"caf[weights={weights}]")
+    other = tracker_fingerprint(f"caf[autoencoder.weights={weights}]")
     assert other["weights_sha256"] == caf["weights_sha256"]  # same bytes, same fingerprint part
     raw = bytearray(weights.read_bytes())
     raw[-1] ^= 0xFF  # one byte of a tensor
     weights.write_bytes(bytes(raw))
-    assert tracker_fingerprint(f"caf[weights={weights}]")["weights_sha256"] != caf["weights_sha256"]
+    assert tracker_fingerprint(f"caf[autoencoder.weights={weights}]")["weights_sha256"] != caf["weights_sha256"]
     assert first_difference(old, job_fingerprint(caf, sequence_fingerprint(seq), 1)) == "seed: 0 -> 1"
 
 

@@ -33,6 +33,7 @@ class StubTracker(Tracker):
 
     name = "stub"
     made: list = []
+    classifier_names = ("gray", "gradient")
 
     def __init__(self, name="caf", **overrides):
         self.tracker_name = name
@@ -122,7 +123,8 @@ def test_outputs_are_written_with_the_right_conventions(stub, tmp_path, capfd):
     assert rows[0].box == (10, 20, 30, 40) and rows[1].box == (11, 20, 30, 40)  # log is 0-based
     assert np.isnan(rows[0].weight_gray) and rows[1].weight_gray == 0.25 and rows[1].weight_gradient == 0.75
     assert video_frames(vid) == 5
-    assert stub.made[0].overrides == {"seed": 3, "fusion": "gray", "num_particles": 200}
+    assert stub.made[0].overrides == {"seed": 3, "fusion.rule": "fixed", "fusion.weights": (1.0, 0.0),
+                                      "particles.num_particles": 200}
     summary = so.strip().splitlines()[0]
     assert "5 frames" in summary and "frames/s" in summary and "IoU" not in summary  # no ground truth
     assert err.strip() == ""
@@ -133,7 +135,7 @@ def test_otb_folder_uses_first_ground_truth_box_and_reports_iou(stub, tmp_path, 
     code, so, err = run(["track", CLIP, "--out", out, "--frames", 3, "--weights", tmp_path / "w.safetensors"], capfd)
     assert code == 0, err
     assert out.read_text().splitlines()[0] == GT_LINES[0]  # = groundtruth_rect.txt line 1
-    assert stub.made[0].overrides == {"weights": str(tmp_path / "w.safetensors")}
+    assert stub.made[0].overrides == {"autoencoder.weights": str(tmp_path / "w.safetensors")}
     # stub boxes drift 1 px/frame from the GT: the IoU is below 1 but far above 0
     assert 0.5 < stub_mean_iou(3) < 1 and f"mean IoU {stub_mean_iou(3):.3f}" in so
 

@@ -4,7 +4,8 @@
 import pytest
 import torch
 
-from caftrack.tracking.fusion import adaptive_weights, fixed_weights, fuse, state_mean_variance, top_count
+from caftrack.tracking.config import FUSION_MODES, CAFConfig
+from caftrack.tracking.fusion import adaptive_weights, fuse, fusion_weights, state_mean_variance, top_count
 
 
 def _states(xs):
@@ -79,9 +80,17 @@ def test_eq8_fused_confidence():
 
 
 def test_fixed_rules():
-    assert fixed_weights("average").tolist() == [0.5, 0.5]
-    assert fixed_weights("gray").tolist() == [1.0, 0.0]
-    assert fixed_weights("gradient").tolist() == [0.0, 1.0]
+    states, conf = _states([0.0, 1.0, 2.0]), torch.rand((2, 3))
+    def rule(mode, m=2):
+        return fusion_weights(CAFConfig().replace(**FUSION_MODES[mode]).fusion, states, conf[:m]).tolist()
+    assert rule("average") == [0.5, 0.5]
+    assert rule("gray") == [1.0, 0.0]
+    assert rule("gradient") == [0.0, 1.0]
+    three = fusion_weights(CAFConfig().fusion.replace(rule="average"), states, torch.rand((3, 3)))
+    assert three.tolist() == pytest.approx([1 / 3] * 3)
+    # fixed weights are normalised to sum 1
+    fixed = CAFConfig().fusion.replace(rule="fixed", weights=(2.0, 6.0))
+    assert fusion_weights(fixed, states, conf).tolist() == [0.25, 0.75]
 
 
 def test_eq4_distance_factor_with_three_classifiers():

@@ -45,7 +45,7 @@ def test_experiment_otb_runs_caf_and_scores_like_caftrack(shared_dir, tmp_path):
     names = ["Crossing", "Football1"]
     exp = local_otb_experiment(otb / "sequences", tmp_path / "results", tmp_path / "reports", names=names)
     assert exp.dataset.seq_names == names  # the reader found exactly the linked sequences
-    tracker = Got10kTracker("caf[num_particles=200]", threads=1)
+    tracker = Got10kTracker("caf[particles.num_particles=200]", threads=1)
     with contextlib.redirect_stdout(io.StringIO()):
         exp.run(tracker)
         perf = exp.report([tracker.name])[tracker.name]

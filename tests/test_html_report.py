@@ -1,7 +1,7 @@
 """``caftrack report`` writes index.html (caftrack.bench.html_report): self-contained, with the
 sections the issue lists, and every image of it loads in a real headless Chromium.
 
-The run behind it is real and small: ``caftrack bench`` with ``caf[num_particles=200]`` and
+The run behind it is real and small: ``caftrack bench`` with ``caf[particles.num_particles=200]`` and
 ``opencv-kcf`` on the first 30 frames of the bundled CarDark clip.
 """
 
@@ -68,7 +68,7 @@ def report_dir(tmp_path_factory) -> Path:
     flags = base / "attributes.tsv"  # CarDark's OTB flags: illumination variation, background clutter
     flags.write_text("sequence\tIV\tOPR\tSV\tOCC\tDEF\tMB\tFM\tIPR\tOV\tBC\tLR\nCarDark-30\t1\t0\t0\t0\t0\t0\t0\t0\t0\t1\t0\n")
     assert main(["bench", "--root", str(seqs.parent), "--subset", "CarDark-30", "--trackers",
-                 "caf[num_particles=200],opencv-kcf", "--out", str(runs), "--no-progress",
+                 "caf[particles.num_particles=200],opencv-kcf", "--out", str(runs), "--no-progress",
                  "--attributes", str(flags)]) == 0
     assert main(["report", str(runs), "--out", str(out)]) == 0
     return out
@@ -91,7 +91,7 @@ def test_index_html_is_self_contained_with_every_section(report_dir):
     assert "plots/success_Overall.png" in srcs and "plots/precision_Overall.png" in srcs
     assert "plots/success_IV.png" in srcs and "plots/precision_BC.png" in srcs  # CarDark: IV, BC
     assert "thumbs/CarDark-30_first.jpg" in srcs and "thumbs/CarDark-30_last.jpg" in srcs
-    assert "fusion/caf[num_particles=200]_CarDark-30.png" in srcs
+    assert "fusion/caf[particles.num_particles=200]_CarDark-30.png" in srcs
     # Tables 1-2: score/rank cells, the best of each scored row bold (Overall, IV, BC here)
     table1 = page.split("Table 1.")[1].split("Table 2.")[0]
     table2 = page.split("Table 2.")[1].split("Speed and seeds")[0]
@@ -102,7 +102,7 @@ def test_index_html_is_self_contained_with_every_section(report_dir):
     assert re.search(r"<td>\d\.\d{3}/2</td>", table2)  # the two trackers' AUCs differ
     # frames/s of both run trackers
     speed = page.split("Speed and seeds")[1].split("Per attribute")[0]
-    for name in ("caf[num_particles=200]", "opencv-kcf"):
+    for name in ("caf[particles.num_particles=200]", "opencv-kcf"):
         fps = re.search(re.escape(name) + r"</td><td>([\d.]+)</td>", speed)
         assert fps and float(fps.group(1)) > 0, name
 
@@ -112,7 +112,7 @@ def test_a_report_without_plots_does_not_show_an_earlier_reports_plots(report_di
     were drawn, and the fusion plot is drawn anew (not an earlier run's file)."""
     out = tmp_path / "report"
     shutil.copytree(report_dir, out)
-    fusion = out / "fusion" / "caf[num_particles=200]_CarDark-30.png"
+    fusion = out / "fusion" / "caf[particles.num_particles=200]_CarDark-30.png"
     fusion.write_bytes(b"stale")
     runs = report_dir.parent / "runs"
     assert main(["report", str(runs), "--out", str(out), "--no-plots"]) == 0
@@ -150,7 +150,7 @@ def test_last_frame_thumbnail_shows_the_final_boxes(report_dir):
     assert img.shape == plain.shape
     diff = np.abs(img - plain).max(axis=2)
     runs = report_dir.parent / "runs"
-    for tracker in ("caf[num_particles=200]", "opencv-kcf"):
+    for tracker in ("caf[particles.num_particles=200]", "opencv-kcf"):
         x, y, w, h = np.round(read_boxes(runs / tracker / "CarDark-30.txt")[-1]).astype(int)
         outline = np.concatenate([diff[y, x:x + w], diff[y + h, x:x + w], diff[y:y + h, x], diff[y:y + h, x + w]])
         assert np.median(outline) > 40, tracker  # a box is drawn where the tracker ended

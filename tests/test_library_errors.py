@@ -17,7 +17,7 @@ FRAME = np.full((60, 80, 3), 90, np.uint8)
 
 @pytest.fixture(scope="module")
 def trackers():
-    return [CAFTracker(num_particles=20), OpenCVTracker("kcf")]
+    return [CAFTracker(particles__num_particles=20), OpenCVTracker("kcf")]
 
 
 def test_track_with_no_frames(trackers):
@@ -65,8 +65,9 @@ def test_seed_range():
 
 
 @pytest.mark.parametrize("changes", [
-    {"num_particles": 1}, {"fusion": "median"}, {"top_fraction": 2.0}, {"likelihood_sigma": 0.0},
-    {"num_particles": "many"}, {"no_such_field": 1}, {"classifiers": ("gray", "gray")},
+    {"particles.num_particles": 1}, {"fusion.rule": "median"}, {"fusion.top_fraction": 2.0},
+    {"particles.likelihood_sigma": 0.0}, {"particles.num_particles": "many"}, {"no_such_field": 1},
+    {"classifiers": ("gray", "gray")}, {"fusion": "average"},
 ])
 def test_bad_config_values_are_config_errors(changes):
     with pytest.raises(ConfigError) as ei:

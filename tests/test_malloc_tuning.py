@@ -23,7 +23,7 @@ from caftrack.tracking.malloc_tuning import keep_frame_buffers
 clip = Path(sys.argv[1])
 frames = [cv2.imread(str(p)) for p in sorted((clip / "img").glob("*.jpg"))[:26]]
 x, y, w, h = parse_box((clip / "groundtruth_rect.txt").read_text().splitlines()[0])
-t = CAFTracker(CAFConfig(threads=1, num_particles=600))
+t = CAFTracker(CAFConfig(threads=1).replace(particles__num_particles=600))
 t.init(frames[0], (x - 1, y - 1, w, h))
 for f in frames[1:6]:
     t.update(f)

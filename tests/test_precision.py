@@ -14,7 +14,7 @@ import torch
 
 from caftrack import CAFConfig, CAFTracker
 from caftrack.bench.datasets import load_folder_sequence
-from caftrack.classifiers.autoencoder.classifier import Classifier
+from caftrack.classifiers.autoencoder.classifier import EncoderClassifier
 from caftrack.classifiers.autoencoder.weights import load_autoencoders
 from caftrack.foundation.boxes import iou_many
 from caftrack.foundation.errors import ConfigError, TrainingError
@@ -28,7 +28,7 @@ SMALL = dict(epochs=3, num_views=3000, holdout=20, batch_size=50)
 def test_bfloat16_confidences_are_close_to_float32_but_not_equal():
     """Shipped gray encoder on 200 CIFAR test images: bfloat16 keeps ~3 significant digits, so
     the confidences move by a few thousandths; float32 is the exact path."""
-    clf = Classifier(load_autoencoders(None)["gray"], torch.Generator().manual_seed(0))
+    clf = EncoderClassifier(load_autoencoders(None)["gray"], generator=torch.Generator().manual_seed(0))
     x = torch.from_numpy(np.load(FIXTURE)[:200].reshape(200, -1).astype(np.float32) / 255.0)
     full = clf.confidence(x)
     half = clf.confidence(x, "bfloat16")
@@ -48,9 +48,9 @@ def clip():
 
 def test_bfloat16_tracking_is_deterministic_and_follows_the_target(clip):
     frames, gt = clip
-    cfg = CAFConfig(precision="bfloat16", num_particles=300, threads=1, seed=3)
+    cfg = CAFConfig(threads=1, seed=3).replace(autoencoder__precision="bfloat16", particles__num_particles=300)
     a, b = (np.array([r.box for r, _ in CAFTracker(cfg).track(frames, gt[0])]) for _ in range(2))
-    f = np.array([r.box for r, _ in CAFTracker(cfg.replace(precision="float32")).track(frames, gt[0])])
+    f = np.array([r.box for r, _ in CAFTracker(cfg.replace(autoencoder__precision="float32")).track(frames, gt[0])])
     assert np.array_equal(a, b)
     assert not np.array_equal(a, f)  # the option reaches the classifiers
     assert iou_many(a, gt).mean() > 0.6
@@ -58,7 +58,7 @@ def test_bfloat16_tracking_is_deterministic_and_follows_the_target(clip):
 
 def test_precision_is_validated():
     with pytest.raises(ConfigError):
-        CAFConfig(precision="float16")
+        CAFConfig().replace(autoencoder__precision="float16")
     with pytest.raises(TrainingError):
         TrainConfig(precision="int8")
 

@@ -199,8 +199,9 @@ def test_caf_run_logs_fusion_weights(data, tmp_path, monkeypatch):
     from caftrack.bench.runner import run_benchmark
     from caftrack.tracking.tracker import CAFTracker
 
-    CAFTracker(num_particles=200)  # the shipped weights load (a broken constructor fails here)
-    monkeypatch.setitem(registry.TRACKERS, "caf", lambda seed=0, threads=None: CAFTracker(num_particles=200, seed=seed))
+    CAFTracker(particles__num_particles=200)  # the shipped weights load (a broken constructor fails here)
+    monkeypatch.setitem(registry.TRACKERS, "caf",
+                        lambda seed=0, threads=None: CAFTracker(particles__num_particles=200, seed=seed))
     # a 10-frame copy of SynA, so that the run and the report's ground truth agree
     short = tmp_path / "otb10" / "SynA"
     (short / "img").mkdir(parents=True)

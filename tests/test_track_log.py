@@ -11,7 +11,7 @@ import pytest
 from caftrack.foundation.errors import AnnotationError
 from caftrack.foundation.interface import TrackResult
 from caftrack.io.fusion_plot import plot_fusion_weights
-from caftrack.io.track_log import COLUMNS, LogRow, read_track_log, row_from_result, write_track_log
+from caftrack.io.track_log import LogRow, columns, read_track_log, row_from_result, write_track_log
 
 
 def _rows(n=6):
@@ -19,18 +19,22 @@ def _rows(n=6):
     for i in range(2, n + 1):
         g = 0.3 + 0.05 * i
         out.append(LogRow(frame=i, x=69.0 + i, y=50.25, w=107.0, h=87.0, confidence=0.9,
-                          weight_gray=g, weight_gradient=1 - g, updated=i % 2 == 0, seconds=0.01 * i))
+                          weights={"gray": g, "gradient": 1 - g}, updated=i % 2 == 0, seconds=0.01 * i))
     return out
 
 
 def test_header_and_zero_based_columns(tmp_path):
     p = write_track_log(tmp_path / "sub" / "log.csv", _rows(3))
     lines = p.read_text().splitlines()
-    assert lines[0] == "frame,x0,y0,w,h,confidence,weight_gray,weight_gradient,updated,seconds,weight_dcf,weight_color"
-    assert tuple(lines[0].split(",")) == COLUMNS
+    assert lines[0] == "frame,x0,y0,w,h,confidence,updated,seconds,weight_gray,weight_gradient"
+    assert tuple(lines[0].split(",")) == columns(("gray", "gradient"))
     # frame 1: the box as given (0-based, not shifted), no confidence / weights yet
-    assert lines[1].split(",")[:6] == ["1", "69", "50", "107", "87", "nan"]
-    assert lines[2].split(",")[8] == "1" and lines[3].split(",")[8] == "0"
+    assert lines[1].split(",") == ["1", "69", "50", "107", "87", "nan", "0", "0.5", "nan", "nan"]
+    assert lines[2].split(",")[6] == "1" and lines[3].split(",")[6] == "0"
+    # the weight columns are the given classifiers', in their order (a tracker without a fusion: none)
+    p2 = write_track_log(tmp_path / "n.csv", _rows(3), names=("dcf", "gray"))
+    assert p2.read_text().splitlines()[0].endswith("seconds,weight_dcf,weight_gray")
+    assert write_track_log(tmp_path / "o.csv", _rows(3), names=()).read_text().splitlines()[2].count(",") == 7
 
 
 def test_roundtrip(tmp_path):
@@ -79,7 +83,7 @@ def test_malformed_logs(tmp_path):
     p.write_text("frame,x0,y0,w,h\n1,2,3,4,5\n")
     with pytest.raises(AnnotationError, match="bad.csv line 1: missing column"):
         read_track_log(p)
-    p.write_text(",".join(COLUMNS) + "\n1,2,3,4,5,nan,nan,nan,0,0.1,nan,nan\n2,2,x,4,5,nan,nan,nan,0,0.1,nan,nan\n")
+    p.write_text(",".join(columns(("gray",))) + "\n1,2,3,4,5,nan,0,0.1,nan\n2,2,x,4,5,nan,0,0.1,nan\n")
     with pytest.raises(AnnotationError, match="bad.csv line 3"):
         read_track_log(p)
     with pytest.raises(AnnotationError, match="cannot be read"):
@@ -129,14 +133,24 @@ def test_caf_plus_weights_round_trip_and_old_logs_still_read(tmp_path):
                    "2,1,2,3,4,0.7,0.4,0.6,1,0.01\n")
     (row,) = read_track_log(old)
     assert row.weight_gradient == 0.6 and math.isnan(row.weight_dcf) and math.isnan(row.weight_color)
+    assert row.updated is True and row.seconds == 0.01 and row.confidence == 0.7
+    old01 = tmp_path / "old01.csv"  # caftrack 0.1's twelve columns
+    old01.write_text("frame,x0,y0,w,h,confidence,weight_gray,weight_gradient,updated,seconds,weight_dcf,weight_color\n"
+                     "2,1,2,3,4,0.7,0.1,0.2,0,0.01,0.6,0.1\n")
+    (row,) = read_track_log(old01)
+    assert dict(row.weights) == {"gray": 0.1, "gradient": 0.2, "dcf": 0.6, "color": 0.1} and row.updated is False
 
 
 def test_fusion_plot_draws_the_weights_a_tracker_has(tmp_path):
     from caftrack.io.fusion_plot import _weights_from, plot_fusion_weights
 
-    caf = [LogRow(i, 0, 0, 1, 1, weight_gray=0.4, weight_gradient=0.6) for i in range(1, 4)]
-    plus = [LogRow(i, 0, 0, 1, 1, weight_gray=0.1, weight_gradient=0.2, weight_dcf=0.6, weight_color=0.1)
+    caf = [LogRow(i, 0, 0, 1, 1, weights={"gray": 0.4, "gradient": 0.6}) for i in range(1, 4)]
+    plus = [LogRow(i, 0, 0, 1, 1, weights={"gray": 0.1, "gradient": 0.2, "dcf": 0.6, "color": 0.1})
             for i in range(1, 4)]
-    assert list(_weights_from(caf)[1]) == ["weight_gray", "weight_gradient"]
-    assert list(_weights_from(plus)[1]) == ["weight_gray", "weight_gradient", "weight_dcf", "weight_color"]
+    assert list(_weights_from(caf)[1]) == ["gray", "gradient"]
+    assert list(_weights_from(plus)[1]) == ["gray", "gradient", "dcf", "color"]
+    # a classifier the styles do not know gets a palette colour and its name as the label
+    other = [LogRow(i, 0, 0, 1, 1, weights={"gray": 0.5, "center": 0.5}) for i in range(1, 4)]
+    assert list(_weights_from(other)[1]) == ["gray", "center"]
+    _png_ok(plot_fusion_weights(other, tmp_path / "other.png"))
     _png_ok(plot_fusion_weights(plus, tmp_path / "plus.png"))

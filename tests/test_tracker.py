@@ -9,6 +9,7 @@ from caftrack import CAFTracker
 from caftrack.bench.datasets import load_folder_sequence
 from caftrack.foundation.boxes import iou_many
 from caftrack.foundation.errors import BoxError, FrameError
+from caftrack.tracking.config import FUSION_MODES
 
 CLIP = Path(__file__).resolve().parents[1] / "data" / "clips" / "CarDark-100"
 
@@ -25,16 +26,16 @@ def _run(tracker, frames, box):
 
 def test_same_seed_same_boxes_other_seed_other_boxes(clip):
     seq, frames = clip
-    a = [r.box for r in _run(CAFTracker(seed=3, num_particles=300), frames[:8], seq.init_box)]
-    b = [r.box for r in _run(CAFTracker(seed=3, num_particles=300), frames[:8], seq.init_box)]
-    c = [r.box for r in _run(CAFTracker(seed=4, num_particles=300), frames[:8], seq.init_box)]
+    a = [r.box for r in _run(CAFTracker(seed=3, particles__num_particles=300), frames[:8], seq.init_box)]
+    b = [r.box for r in _run(CAFTracker(seed=3, particles__num_particles=300), frames[:8], seq.init_box)]
+    c = [r.box for r in _run(CAFTracker(seed=4, particles__num_particles=300), frames[:8], seq.init_box)]
     assert a == b
     assert a != c
 
 
 def test_reinit_restarts_from_the_offline_encoders(clip):
     seq, frames = clip
-    tracker = CAFTracker(seed=1, num_particles=300)
+    tracker = CAFTracker(seed=1, particles__num_particles=300)
     first = [r.box for r in _run(tracker, frames[:6], seq.init_box)]
     again = [r.box for r in _run(tracker, frames[:6], seq.init_box)]
     assert first == again
@@ -42,13 +43,13 @@ def test_reinit_restarts_from_the_offline_encoders(clip):
 
 def test_result_reports_weights_confidence_and_updates(clip):
     seq, frames = clip
-    results = _run(CAFTracker(num_particles=300), frames[:6], seq.init_box)[1:]
+    results = _run(CAFTracker(particles__num_particles=300), frames[:6], seq.init_box)[1:]
     for r in results:
         a1, a2 = r.info["weight_gray"], r.info["weight_gradient"]
         assert a1 >= 0 and a2 >= 0 and a1 + a2 == pytest.approx(1.0)
         assert 0.0 < r.confidence < 1.0
         assert r.info["updated"] == (r.confidence < 0.8)
-    gray = _run(CAFTracker(num_particles=300, fusion="gray"), frames[:3], seq.init_box)[1:]
+    gray = _run(CAFTracker(particles__num_particles=300, **FUSION_MODES["gray"]), frames[:3], seq.init_box)[1:]
     assert all((r.info["weight_gray"], r.info["weight_gradient"]) == (1.0, 0.0) for r in gray)
 
 
@@ -68,7 +69,7 @@ def test_tracks_the_car_much_better_than_a_box_that_never_moves(clip):
 
 def test_bad_box_and_frame_size_change(clip):
     seq, frames = clip
-    tracker = CAFTracker(num_particles=100)
+    tracker = CAFTracker(particles__num_particles=100)
     for box in [(10, 10, 0, 20), (10, 10, 20, -1), (float("nan"), 1, 20, 20), (1000, 1000, 20, 20)]:
         with pytest.raises(BoxError):
             tracker.init(frames[0], box)

@@ -18,7 +18,7 @@ from caftrack import CAFConfig, CAFTracker
 from caftrack.bench.datasets import load_folder_sequence, load_otb_sequence
 from caftrack.foundation.boxes import iou_many
 from caftrack.registry import make_tracker
-from caftrack.tracking.config import PLUS
+from caftrack.tracking.config import FUSION_MODES, PLUS
 
 ROOT = Path(__file__).resolve().parents[1]
 CLIP = ROOT / "data" / "clips" / "CarDark-100"
@@ -49,7 +49,7 @@ def _recorded() -> dict[str, np.ndarray]:
 def test_caf_boxes_are_unchanged(clip, fusion):
     seq, frames = clip
     want = _recorded()[fusion]
-    got = _boxes(CAFTracker(fusion=fusion, threads=1), frames[: len(want)], seq.init_box)
+    got = _boxes(CAFTracker(CAFConfig().replace(**FUSION_MODES[fusion]), threads=1), frames[: len(want)], seq.init_box)
     assert got.shape == want.shape
     assert np.abs(got - want).max() < 1e-3  # the fixture has 6 decimals
 
@@ -57,16 +57,18 @@ def test_caf_boxes_are_unchanged(clip, fusion):
 def test_plus_preset_values_and_names():
     cfg = CAFConfig.plus()
     documented = {  # docs/caf-plus.md "The levers" and its tuning table
-        "classifiers": ("gray", "gradient", "dcf", "color"), "num_particles": 400,
-        "relative_translation_std": 0.1, "relative_scale_std": 0.01, "relative_aspect_std": 0.0,
-        "transition_std": (0.0,) * 6, "velocity": 0.5, "seed_fraction": 0.25, "dcf_padding": 2.0,
-        "aspect_bound": 1.0, "scale_filter": True, "update_gate": 0.3, "keep_first_positives": True}
+        "classifiers": ("gray", "gradient", "dcf", "color"), "particles.num_particles": 400,
+        "motion.relative_translation_std": 0.1, "motion.relative_scale_std": 0.01,
+        "motion.relative_aspect_std": 0.0, "particles.transition_std": (0.0,) * 6, "motion.velocity": 0.5,
+        "dcf.seed_fraction": 0.25, "window.padding": 2.0, "motion.aspect_bound": 1.0, "scale.enabled": True,
+        "update.gate": 0.3, "autoencoder.keep_first_positives": True}
     assert PLUS == documented
-    assert {k: getattr(cfg, k) for k in documented} == documented
+    assert {k: cfg.value(k) for k in documented} == documented
     assert CAFTracker(cfg).name == "caf-plus" and CAFTracker().name == "caf"
+    assert CAFTracker(cfg.replace(motion__velocity=0.0)).name == "caf-custom"
     assert make_tracker("caf-plus").config == cfg
-    assert make_tracker("caf-plus[num_particles=300]").config == cfg.replace(num_particles=300)
-    assert CAFConfig.plus(velocity=0.0).velocity == 0.0
+    assert make_tracker("caf-plus[particles.num_particles=300]").config == cfg.replace(particles__num_particles=300)
+    assert CAFConfig.plus(motion__velocity=0.0).motion.velocity == 0.0
 
 
 def test_plus_tracks_the_clip_and_reports_four_weights(clip):
@@ -97,5 +99,6 @@ def test_plus_keeps_a_fast_blurred_target_that_caf_loses(shared_dir):
     seq = load_otb_sequence(shared_dir / "data" / "otb" / "sequences", "Deer")
     frames = [seq.read_frame(i) for i in range(len(seq))]
     plus = iou_many(_boxes(CAFTracker(CAFConfig.plus(threads=1)), frames, seq.init_box), seq.ground_truth).mean()
-    caf = iou_many(_boxes(CAFTracker(num_particles=300, threads=1), frames, seq.init_box), seq.ground_truth).mean()
+    caf_boxes = _boxes(CAFTracker(particles__num_particles=300, threads=1), frames, seq.init_box)
+    caf = iou_many(caf_boxes, seq.ground_truth).mean()
     assert plus > 0.5 and plus > caf + 0.3, (plus, caf)

@@ -31,7 +31,7 @@ def test_writes_readable_video_with_right_frame_count(tmp_path, suffix):
     with AnnotatedVideoWriter(path, fps=25, frame_size=(160, 120)) as vw:
         for i in range(7):
             vw.write(np.full((120, 160), 60, np.uint8), (40, 30, 50, 40), gt_box=(45, 35, 50, 40),
-                     frame_number=i + 1, weight_gray=0.3, weight_gradient=0.7)
+                     frame_number=i + 1, weights={"gray": 0.3, "gradient": 0.7})
         assert vw.frames_written == 7
     n, first = _count_frames(path)
     assert n == 7 and first.shape == (120, 160, 3)
@@ -64,8 +64,8 @@ def test_annotate_draws_boxes_at_zero_based_pixels(tmp_path):
 def test_weight_bars_reflect_weights(tmp_path):
     vw = AnnotatedVideoWriter(tmp_path / "a.avi", 30, (200, 100))
     frame = np.zeros((100, 200, 3), np.uint8)
-    lo = vw.annotate(frame, weight_gray=0.1, weight_gradient=0.9)
-    hi = vw.annotate(frame, weight_gray=0.9, weight_gradient=0.1)
+    lo = vw.annotate(frame, weights={"gray": 0.1, "gradient": 0.9})
+    hi = vw.annotate(frame, weights={"gray": 0.9, "gradient": 0.1})
     none = vw.annotate(frame)
     vw.close()
     strip = slice(100 - 30, 100)

@@ -59,8 +59,13 @@ def test_missing_tensor(tmp_path):
     tensors = {f"gray.{k}": v for k, v in _pair()["gray"].state_dict().items()}
     path = tmp_path / "w.safetensors"
     save_file(tensors, str(path))
-    with pytest.raises(WeightsError, match="no tensor 'gradient.encoder.0.weight'"):
+    with pytest.raises(WeightsError, match="has no gradient network .it holds: gray."):
         load_autoencoders(path)
+    assert set(load_autoencoders(path, ("gray",))) == {"gray"}  # gray-only weights serve the gray classifier
+    del tensors["gray.encoder.2.bias"]
+    save_file(tensors, str(path))
+    with pytest.raises(WeightsError, match="no tensor 'gray.encoder.2.bias'"):
+        load_autoencoders(path, ("gray",))
 
 
 def test_message_is_one_line(tmp_path):

@@ -7,8 +7,8 @@ in brackets, the way pytracking's parameter files and run ids make variants with
     caf-average / caf-gray / caf-gradient
                                      its ablations (fixed 0.5/0.5; one network only)
     caf-plus                         the robust preset, CAFConfig.plus() (docs/caf-plus.md)
-    caf-plus[velocity=0,seed_fraction=0.2]
-    caf[num_particles=600]           any CAFConfig field, values as Python literals
+    caf-plus[motion.velocity=0,dcf.seed_fraction=0.2]
+    caf[particles.num_particles=600] any CAFConfig key (section.field), values as Python literals
     opencv-csrt, opencv-kcf, ...     the OpenCV baselines (caftrack.baselines.opencv)
 
 :func:`parse` turns a name into a :class:`TrackerSpec` whose :attr:`~TrackerSpec.name` is
@@ -29,6 +29,7 @@ from typing import Any, Callable, Literal
 
 from .foundation.errors import CaftrackError, ConfigError
 from .foundation.interface import Tracker
+from .tracking.config import FUSION_MODES
 
 Factory = Callable[..., Tracker]
 Family = Literal["caf", "opencv"]
@@ -51,9 +52,9 @@ _OPENCV_KINDS = ("tld", "mil", "boosting", "kcf", "csk", "mosse", "medianflow", 
 #: every tracker name the benchmark knows, in report order
 ENTRIES: dict[str, Entry] = {
     "caf": Entry("caf", {}, "paper", "CAF, adaptive fusion of the two auto-encoder classifiers (the paper)"),
-    "caf-average": Entry("caf", {"fusion": "average"}, "paper", "CAF with fixed 0.5/0.5 fusion"),
-    "caf-gray": Entry("caf", {"fusion": "gray"}, "paper", "CAF with the gray-image network only (DLT-like)"),
-    "caf-gradient": Entry("caf", {"fusion": "gradient"}, "paper", "CAF with the gradient-image network only"),
+    "caf-average": Entry("caf", FUSION_MODES["average"], "paper", "CAF with fixed 0.5/0.5 fusion"),
+    "caf-gray": Entry("caf", FUSION_MODES["gray"], "paper", "CAF with the gray-image network only (DLT-like)"),
+    "caf-gradient": Entry("caf", FUSION_MODES["gradient"], "paper", "CAF with the gradient-image network only"),
     "caf-plus": Entry("caf", {}, "plus", "CAF+: four classifiers fused, size-relative motion, scale filter"),
     **{f"opencv-{k}": Entry("opencv", {"kind": k}, description=f"OpenCV {k}") for k in _OPENCV_KINDS},
 }
@@ -154,7 +155,10 @@ def parse(name: str) -> TrackerSpec:
             if "=" not in item:
                 raise ConfigError(f"tracker {text!r}: override {item!r} is not key=value")
             k, v = item.split("=", 1)
-            overrides[k.strip()] = _value(v)
+            k = k.strip()
+            if k in overrides:
+                raise ConfigError(f"tracker {text!r}: {k} is given twice")
+            overrides[k] = _value(v)
     if base not in ENTRIES:
         raise ConfigError(f"unknown tracker {base!r}; valid: {', '.join(ENTRIES)}")
     spec = TrackerSpec(base, tuple(sorted(overrides.items())))
@@ -165,7 +169,7 @@ def parse(name: str) -> TrackerSpec:
             raise ConfigError(f"tracker {text!r}: seed and threads are set by the run, not the variant")
         cfg = spec.config()  # validate names and values now, not inside a worker
         # canonical values: as the config holds them (velocity=0 and velocity=0.0 are one variant)
-        spec = TrackerSpec(base, tuple((k, getattr(cfg, k)) for k, _ in spec.overrides))
+        spec = TrackerSpec(base, tuple((k, cfg.value(k)) for k, _ in spec.overrides))
     return spec
 
 

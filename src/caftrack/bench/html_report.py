@@ -231,7 +231,7 @@ def _fusion_section(report: Report, out: Path, runs, fusion_seqs) -> str:
             if not p.is_file():
                 continue
             rows = read_track_log(p)
-            if not any(math.isfinite(r.weight_gray) for r in rows):
+            if not any(math.isfinite(w) for r in rows for w in r.weights.values()):
                 continue
             fname = fusion_file(c.name, s)  # drawn now: a file of an earlier report may be stale
             plot_fusion_weights(rows, out / fname, title=f"{c.name}: fusion weights, {s}")

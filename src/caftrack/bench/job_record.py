@@ -67,7 +67,8 @@ def tracker_fingerprint(name: str) -> dict[str, Any]:
         cfg = spec.config(0).to_dict()
         for k in ("seed", "threads"):  # the seed is the job's; threads is how it ran, not what
             cfg.pop(k, None)
-        weights = Path(cfg["weights"]) if cfg.get("weights") else shipped_weights_path()
+        path = cfg["autoencoder"]["weights"]
+        weights = Path(path) if path else shipped_weights_path()
         return {"name": spec.name, "family": "caf", "config": _plain(cfg), "weights_sha256": file_sha256(weights)}
     import cv2
 

@@ -195,7 +195,8 @@ def run_job(job: Job) -> JobResult:
             seconds=float(sum(r.seconds for r in run.rows)),
             boxes="".join(format_box_line(r.box) + "\n" for r in run.rows),
             times="".join(f"{r.seconds:.6f}\n" for r in run.rows),
-            log=format_track_log(run.rows) if (job.wants_log() or run.has_fusion_weights) else None,
+            log=(format_track_log(run.rows, run.classifier_names)
+                 if (job.wants_log() or run.has_fusion_weights) else None),
             threads=_torch_threads(),
         )
     except Exception:  # noqa: BLE001 - recorded, the run goes on

@@ -18,9 +18,12 @@ from __future__ import annotations
 
 import cv2
 import numpy as np
+import torch
 
+from ..tracking.warping import box_to_state, state_to_box, states_to_boxes
+from .base import Classifier
 from .running_average import blend
-from .search_window import SearchWindow
+from .search_window import SearchWindow, TargetWindows
 
 BINS_PER_CHANNEL = 32
 
@@ -108,3 +111,35 @@ class ColorModel:
         area = (x1 - x0) * (y1 - y0)
         total = integral[y1, x1] - integral[y0, x1] - integral[y1, x0] + integral[y0, x0]
         return np.where(area > 0, total / np.maximum(area, 1), 0.0)
+
+
+def is_gray(frame: np.ndarray) -> bool:
+    """Whether a frame holds a gray image (2-D, or three equal channels as OTB's gray JPEGs read)."""
+    if frame.ndim == 2:
+        return True
+    sample = frame[:: max(1, frame.shape[0] // 32), :: max(1, frame.shape[1] // 32)]
+    return bool((sample[..., 0] == sample[..., 1]).all() and (sample[..., 1] == sample[..., 2]).all())
+
+
+class ColorClassifier(Classifier):
+    """The ``color`` classifier of caf-plus: a :class:`ColorModel` on the same search window as the
+    correlation filter (settings ``window``; the window is cut once per frame for both)."""
+
+    def start(self, view, box):
+        win = self.config.window
+        state = box_to_state(box)
+        self.windows = TargetWindows(box, win.padding, win.template_area, win.cell, state)
+        window = self.windows.around((float(state[0]), float(state[1])), 1.0)
+        self.model = ColorModel(color=not is_gray(view.image), inner=self.config.color.inner)
+        self.model.learn(view.cut(window), window, box)
+
+    def score(self, view, states):
+        assert view.prediction is not None
+        window = self.windows.at(view.prediction)
+        probability = self.model.probability(view.cut(window))
+        return torch.from_numpy(self.model.read(probability, window, states_to_boxes(states).numpy())).float()
+
+    def learn(self, view, estimate, step):
+        window = self.windows.at(estimate)
+        self.model.learn(view.cut(window), window, state_to_box(estimate), self.config.color.learning_rate)
+        return False

@@ -21,10 +21,13 @@ from __future__ import annotations
 
 import cv2
 import numpy as np
+import torch
 
+from ..tracking.warping import box_to_state
+from .base import Classifier, Proposal
 from .hog import fhog
 from .running_average import blend
-from .search_window import SearchWindow
+from .search_window import SearchWindow, TargetWindows
 
 
 def window_features(patch: np.ndarray, cell: int) -> np.ndarray:
@@ -136,3 +139,46 @@ def _parabola(left: float, mid: float, right: float) -> float:
     if den >= 0:
         return 0.0
     return float(np.clip(0.5 * (left - right) / den, -0.5, 0.5))
+
+
+class CorrelationFilterClassifier(Classifier):
+    """The ``dcf`` classifier of caf-plus: a :class:`CorrelationFilter` on the target's search
+    window (:class:`~caftrack.classifiers.search_window.TargetWindows`, settings ``window``).
+
+    :meth:`look` computes the response around the prediction and proposes its peak (a share
+    ``dcf.seed_fraction`` of the particles is drawn there); :meth:`score` reads the response at
+    every particle's centre; :meth:`learn` blends the estimate's window into the filter.
+    """
+
+    def start(self, view, box):
+        s, win = self.config.dcf, self.config.window
+        self.windows = TargetWindows(box, win.padding, win.template_area, win.cell, box_to_state(box))
+        window = self.windows.around(_center(box), 1.0)
+        kx, ky = window.scale
+        c = win.cell
+        self.filter = CorrelationFilter(self.windows.template, (box[2] * kx / c, box[3] * ky / c), c,
+                                        s.sigma_factor, s.lam)
+        self.filter.learn(view.cut(window))
+
+    def look(self, view):
+        assert view.prediction is not None
+        self.window = self.windows.at(view.prediction)
+        self.response = self.filter.response(view.cut(self.window))
+        peak, self.peak_value = self.filter.peak(self.response, self.window)
+        self.filter.first_peak(self.peak_value)
+        s = self.config.dcf
+        return Proposal((float(peak[0]), float(peak[1])), s.seed_fraction, s.seed_std) if s.seed_fraction else None
+
+    def score(self, view, states):
+        return torch.from_numpy(self.filter.read(self.response, self.window, states[:, :2].numpy())).float()
+
+    def learn(self, view, estimate, step):
+        self.filter.learn(view.cut(self.windows.at(estimate)), self.config.dcf.learning_rate)
+        self.filter.follow_peak(self.peak_value)
+        return False
+
+
+def _center(box) -> tuple[float, float]:
+    """The centre of a 0-based box as the state has it (:func:`caftrack.tracking.warping.box_to_state`)."""
+    state = box_to_state(box)
+    return (float(state[0]), float(state[1]))

@@ -13,6 +13,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..tracking.warping import ASPECT, PATCH_SIZE, SCALE, box_to_state, state_to_box
+from .base import Refiner
 from .hog import fhog_batch
 from .running_average import blend
 from .search_window import cut_patch
@@ -54,3 +56,34 @@ class ScaleFilter:
         zf = self._spectrum(frame, center, size)
         r = np.fft.ifft((self.a * zf).sum(1) / (self.b + self.lam)).real
         return float(self.factors[int(np.argmax(r))])
+
+
+class ScaleEstimator(Refiner):
+    """caf-plus's scale (settings ``scale``): after the fusion, the DSST filter at the estimated
+    centre gives the box its scale (relative to the last estimate's), and every particle takes it."""
+
+    def __init__(self, settings):
+        self.settings = settings
+
+    def start(self, view, box):
+        s = self.settings
+        state = box_to_state(box)
+        self.filter = ScaleFilter((box[2], box[3]), s.count, s.step)
+        self.filter.learn(view.image, (float(state[0]), float(state[1])), (box[2], box[3]))
+
+    def refine(self, view, previous, estimate, particles):
+        size = state_to_box(previous)[2:]
+        factor = self.filter.estimate(view.image, (float(estimate[0]), float(estimate[1])), size)
+        estimate[SCALE] = clamp_scale(float(previous[SCALE]) * factor, view.shape, float(estimate[ASPECT]))
+        particles[:, SCALE] = estimate[SCALE]
+
+    def learn(self, view, estimate):
+        box = state_to_box(estimate)
+        self.filter.learn(view.image, (float(estimate[0]), float(estimate[1])), box[2:], self.settings.learning_rate)
+
+
+def clamp_scale(scale: float, frame_shape: tuple[int, int], aspect: float, patch: int = PATCH_SIZE) -> float:
+    """A state scale whose box is between 4 pixels and the frame's size on each side."""
+    w_min = max(4.0, 4.0 / aspect)
+    w_max = min(frame_shape[1], frame_shape[0] / aspect)
+    return min(max(scale * patch, w_min), max(w_max, w_min)) / patch

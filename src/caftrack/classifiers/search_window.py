@@ -10,6 +10,7 @@ around ``center``. :class:`SearchWindow` is the affine map between the two
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import cv2
@@ -58,6 +59,31 @@ class SearchWindow:
     def cut(self, frame: np.ndarray) -> np.ndarray:
         """The window's ``(T_h, T_w[, 3])`` pixels from ``frame`` (same dtype)."""
         return cut_patch(frame, self.center, self.size, self.template)
+
+
+class TargetWindows:
+    """The search windows of one target: the first box plus ``padding`` x its mean side each way,
+    resampled to about ``template_area`` pixels (sides multiples of ``cell``, at least 4 cells),
+    and scaled with the target. The correlation filter and the colour model build the same one
+    from the same settings, so their windows are equal and cut once per frame
+    (:meth:`caftrack.classifiers.base.FrameView.cut`)."""
+
+    def __init__(self, box, padding: float, template_area: int, cell: int, state0):
+        x, y, w, h = box
+        avg = (w + h) / 2
+        self.size0 = (w + padding * avg, h + padding * avg)
+        k = math.sqrt(template_area / (self.size0[0] * self.size0[1]))
+        self.template = (max(4, int(round(self.size0[0] * k / cell))) * cell,
+                         max(4, int(round(self.size0[1] * k / cell))) * cell)
+        self.scale0 = float(state0[2])  # the first state's scale (tracking.warping.SCALE)
+
+    def around(self, center, scale: float) -> "SearchWindow":
+        """The window around ``center`` for the target at ``scale`` x its first size."""
+        return window_around(center, (self.size0[0] * scale, self.size0[1] * scale), self.template)
+
+    def at(self, state) -> "SearchWindow":
+        """The window around a state's centre at the state's scale."""
+        return self.around((float(state[0]), float(state[1])), float(state[2]) / self.scale0)
 
 
 def cut_patch(frame: np.ndarray, center: tuple[float, float], size: tuple[float, float],

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import click
 
-from ..tracking.config import FUSIONS
+from ..tracking.config import FUSION_MODES
 
 
 @click.command("track")
@@ -29,13 +29,13 @@ from ..tracking.config import FUSIONS
 @click.option("--video", type=click.Path(dir_okay=False, path_type=Path), default=None,
               help="Annotated video (.mp4 or .avi): tracked box, ground truth, frame number, fusion weights.")
 @click.option("--log", type=click.Path(dir_okay=False, path_type=Path), default=None,
-              help="Per-frame CSV log (frame number, 0-based box x0,y0,w,h, confidence, the two fusion weights, "
-                   "updated, seconds).")
+              help="Per-frame CSV log (frame number, 0-based box x0,y0,w,h, confidence, updated, seconds, "
+                   "one fusion weight per classifier).")
 @click.option("--tracker", "tracker_name", default="caf", show_default=True,
               help="Registry name: caf (the paper), caf-plus (recommended), caf-average, caf-gray, caf-gradient, "
-              "opencv-csrt, opencv-kcf, ... or a variant such as 'caf-plus[num_particles=300]'.")
+              "opencv-csrt, opencv-kcf, ... or a variant such as 'caf-plus[particles.num_particles=300]'.")
 @click.option("--seed", type=int, default=None, help="Random seed (particles, negative samples). Default 0.")
-@click.option("--fusion", type=click.Choice(FUSIONS), default=None,
+@click.option("--fusion", type=click.Choice(tuple(FUSION_MODES)), default=None,
               help="adaptive = the paper's Eq. (5) (default); average = fixed 0.5/0.5; gray / gradient = one "
                    "network only.")
 @click.option("--weights", type=click.Path(dir_okay=False, path_type=Path), default=None,
@@ -78,11 +78,11 @@ def track(source, box_text, out, video, log, tracker_name, seed, fusion, weights
     if seed is not None:
         overrides["seed"] = seed
     if fusion is not None:
-        overrides["fusion"] = fusion
+        overrides.update(FUSION_MODES[fusion])
     if weights is not None:
-        overrides["weights"] = str(weights)
+        overrides["autoencoder.weights"] = str(weights)
     if particles is not None:
-        overrides["num_particles"] = particles
+        overrides["particles.num_particles"] = particles
     tracker = make_tracker(spec.name, **overrides)
 
     result = run_tracker(

@@ -27,7 +27,7 @@ class TrackResult:
 
     ``box`` is the estimate and ``confidence`` the tracker's score for it (for CAF: the max fused
     confidence of Eq. (8)); ``info`` carries tracker-specific diagnostics (for CAF:
-    ``weight_gray`` and ``weight_gradient`` = the fusion weights a_j of Eq. (5), ``updated`` =
+    ``weight_<name>`` for each classifier = the fusion weights a_j of Eq. (5), ``updated`` =
     whether the classifiers were fine-tuned, ``timings`` = seconds per stage of the frame).
     """
 
@@ -41,6 +41,10 @@ class Tracker:
 
     #: short name used in results folders and reports
     name: str = "tracker"
+    #: the classifiers whose fusion weights :meth:`update` reports as ``info["weight_<name>"]``
+    #: (CAF: ``CAFConfig.classifiers``); per-frame logs, TraX properties and fusion plots take
+    #: their columns from it. Empty for trackers without a fusion.
+    classifier_names: tuple[str, ...] = ()
 
     def init(self, frame: np.ndarray, box: Box) -> None:  # pragma: no cover - abstract
         raise NotImplementedError

@@ -62,7 +62,7 @@ from typing import Any
 import numpy as np
 
 from ..foundation.errors import CaftrackError
-from ..io.track_log import WEIGHT_COLUMNS
+from ..io.track_log import WEIGHT_PREFIX
 
 #: environment variable naming the tracker when none is given (``env_caftrack_tracker`` in trackers.ini)
 ENV_TRACKER = "CAFTRACK_TRACKER"
@@ -245,9 +245,8 @@ def reply_properties(result) -> dict[str, Any]:
     conf = float(getattr(result, "confidence", float("nan")))
     if math.isfinite(conf):
         props["confidence"] = f"{conf:.6g}"
-    for key in WEIGHT_COLUMNS:
-        v = (result.info or {}).get(key)
-        if v is not None and math.isfinite(float(v)):
+    for key, v in (result.info or {}).items():
+        if key.startswith(WEIGHT_PREFIX) and v is not None and math.isfinite(float(v)):
             props[f"caftrack.{key}"] = f"{float(v):.6g}"
     return props
 
@@ -255,16 +254,17 @@ def reply_properties(result) -> dict[str, Any]:
 class _FrameLog:
     """``--log``: one CSV row per reply (the columns of :mod:`caftrack.io.track_log`), flushed."""
 
-    def __init__(self, path: str | os.PathLike | None):
+    def __init__(self, path: str | os.PathLike | None, names: tuple[str, ...] = ()):
         self._fh = None
+        self._names = names
         if path is None:
             return
-        from ..io.track_log import HEADER_LINE
+        from ..io.track_log import header_line
 
         p = Path(path)
         p.parent.mkdir(parents=True, exist_ok=True)
         self._fh = open(p, "w", newline="", encoding="utf-8")
-        self._fh.write(HEADER_LINE)
+        self._fh.write(header_line(names))
         self._fh.flush()
 
     def write(self, frame: int, result, seconds: float) -> None:
@@ -272,7 +272,7 @@ class _FrameLog:
             return
         from ..io.track_log import format_log_line, row_from_result
 
-        self._fh.write(format_log_line(row_from_result(frame, result, seconds)))
+        self._fh.write(format_log_line(row_from_result(frame, result, seconds), self._names))
         self._fh.flush()
 
     def close(self) -> None:
@@ -307,10 +307,10 @@ def serve(
     except ImportError as exc:
         raise CaftrackError(f"caftrack vot needs vot-trax ({exc}); pip install 'caftrack[toolkits]'") from None
 
-    frame_log = _FrameLog(log)
     # build the first tracker now: torch and the weights load before the handshake, and a broken
     # install fails here with its message rather than in the middle of a session
     current = make_tracker(spec.name, seed=seed, threads=threads)
+    frame_log = _FrameLog(log, tuple(current.classifier_names))
     fresh = True
 
     guard = None

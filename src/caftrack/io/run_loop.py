@@ -35,7 +35,7 @@ from ..foundation.errors import BoxError, CaftrackError, FrameError, OutputError
 from ..foundation.interface import Tracker
 from .frames import FrameSource
 from .results import format_box_line
-from .track_log import HEADER_LINE, LogRow, format_log_line, row_from_result
+from .track_log import LogRow, format_log_line, header_line, row_from_result
 from .video import AnnotatedVideoWriter
 
 
@@ -49,10 +49,12 @@ class RunResult:
     error: CaftrackError | None = None
     wall_seconds: float = 0.0
     outputs: dict[str, Path] = field(default_factory=dict)
+    #: the tracker's classifier names: the fusion-weight columns of its log
+    classifier_names: tuple[str, ...] = ()
     @property
     def has_fusion_weights(self) -> bool:
-        """Whether the tracker reported fusion weights (``info["weight_gray"]``) on some frame."""
-        return any(not math.isnan(r.weight_gray) for r in self.rows)
+        """Whether the tracker reported a fusion weight (``info["weight_<name>"]``) on some frame."""
+        return any(not math.isnan(w) for r in self.rows for w in r.weights.values())
 
     @property
     def n_frames(self) -> int:
@@ -105,14 +107,14 @@ class RunResult:
         return ", ".join(parts)
 
 
-def _open_outputs(results_path, log_path) -> dict[str, PartialFile]:
+def _open_outputs(results_path, log_path, names) -> dict[str, PartialFile]:
     """The streaming outputs, opened now: an unwritable path raises :class:`OutputError` here."""
     outputs: dict[str, PartialFile] = {}
     try:
         if results_path is not None:
             outputs["results"] = PartialFile(results_path, "results file")
         if log_path is not None:
-            outputs["log"] = PartialFile(log_path, "log", header=HEADER_LINE)
+            outputs["log"] = PartialFile(log_path, "log", header=header_line(names))
     except BaseException:
         for f in outputs.values():
             f.abort()
@@ -154,7 +156,9 @@ def run_tracker(
             raise BoxError(f"no initial box: give --box x,y,w,h (source {source.name} has no ground truth)")
         box = source.init_box
     result = RunResult(name=source.name, ground_truth=source.ground_truth)
-    outputs = _open_outputs(results_path, log_path)
+    names = tuple(getattr(tracker, "classifier_names", ()))
+    result.classifier_names = names
+    outputs = _open_outputs(results_path, log_path, names)
     video = None
     try:
         frames = iter(source)
@@ -195,14 +199,11 @@ def run_tracker(
                 if "results" in outputs:
                     outputs["results"].write(format_box_line(row.box) + "\n")
                 if "log" in outputs:
-                    outputs["log"].write(format_log_line(row))
+                    outputs["log"].write(format_log_line(row, names))
                 if video is not None:
                     gt_box = tuple(gt[i]) if gt is not None and i < len(gt) else None
                     video.write(
-                        current[0], row.box, gt_box=gt_box, frame_number=i + 1,
-                        weight_gray=row.weight_gray, weight_gradient=row.weight_gradient,
-                        weight_dcf=row.weight_dcf, weight_color=row.weight_color,
-                    )
+                        current[0], row.box, gt_box=gt_box, frame_number=i + 1, weights=row.weights)
                 bar.update(1)
         except CaftrackError as exc:
             if not result.rows:  # nothing tracked: the init itself failed (e.g. weights, box)

@@ -2,22 +2,23 @@
 
 Columns, in this order::
 
-    frame,x0,y0,w,h,confidence,weight_gray,weight_gradient,updated,seconds,weight_dcf,weight_color
+    frame,x0,y0,w,h,confidence,updated,seconds,weight_<name>,...
 
 * ``frame``: 1-based frame number (1 = the first frame, the one the tracker was started on);
 * ``x0,y0,w,h``: the tracked box in the library's **0-based** pixel convention
-  (:mod:`caftrack.boxes`; the ``0`` in ``x0``/``y0`` is there to say so). OTB results files are
-  1-based; those are written by :mod:`caftrack.io.results`, not here;
+  (:mod:`caftrack.foundation.boxes`; the ``0`` in ``x0``/``y0`` is there to say so). OTB results
+  files are 1-based; those are written by :mod:`caftrack.io.results`, not here;
 * ``confidence``: the tracker's confidence (CAF: max fused confidence); ``nan`` when unknown,
   e.g. on the first frame;
-* ``weight_gray``, ``weight_gradient``: CAF's fusion weights a_j of Eq. (5) for the gray-image
-  and gradient-image networks; ``nan`` when unknown;
 * ``updated``: ``1`` if the classifiers were fine-tuned on this frame, else ``0``;
 * ``seconds``: time the tracker spent on this frame (``init`` for frame 1, ``update`` after);
-* ``weight_dcf``, ``weight_color``: caf-plus's fusion weights of its correlation filter and
-  colour model (``nan`` for the paper's tracker). Logs written before caf-plus existed lack
-  these two columns; :func:`read_track_log` reads them as ``nan``.
+* ``weight_<name>``: one column per classifier of the tracker's fusion, in its order
+  (:attr:`caftrack.foundation.interface.Tracker.classifier_names`; CAF: ``weight_gray``,
+  ``weight_gradient``, caf-plus also ``weight_dcf``, ``weight_color``): the fusion weights a_j of
+  Eq. (5); ``nan`` when unknown (the first frame). Trackers without a fusion have none.
 
+Reading goes by the header, so logs of caftrack 0.1 (whose columns were ``frame,x0,y0,w,h,
+confidence,weight_gray,weight_gradient,updated,seconds[,weight_dcf,weight_color]``) read too.
 Files are written atomically (a temporary file in the same folder, then ``os.replace``).
 :func:`read_track_log` also accepts ``x,y`` as column names for ``x0,y0``.
 """
@@ -26,29 +27,27 @@ from __future__ import annotations
 
 import csv
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Iterable, Mapping
+from typing import Any, Iterable, Mapping, Sequence
 
 from ..foundation.atomic import atomic_path
 from ..foundation.boxes import Box
 from ..foundation.errors import AnnotationError
 
-COLUMNS: tuple[str, ...] = (
-    "frame", "x0", "y0", "w", "h", "confidence", "weight_gray", "weight_gradient", "updated", "seconds",
-    "weight_dcf", "weight_color",
-)
-#: columns a log may lack (written since caf-plus); read as nan
-OPTIONAL_COLUMNS: tuple[str, ...] = ("weight_dcf", "weight_color")
-#: the fusion-weight columns, one per classifier that CAF can fuse (``info["weight_<name>"]``)
-WEIGHT_COLUMNS: tuple[str, ...] = ("weight_gray", "weight_gradient", "weight_dcf", "weight_color")
+#: the columns every log has, in order; the fusion-weight columns follow
+BASE_COLUMNS: tuple[str, ...] = ("frame", "x0", "y0", "w", "h", "confidence", "updated", "seconds")
+#: prefix of a fusion-weight column (``weight_gray``)
+WEIGHT_PREFIX = "weight_"
 
 NAN = float("nan")
 
 
 @dataclass(frozen=True)
 class LogRow:
-    """One frame of a run. ``x, y, w, h`` is the 0-based box; ``frame`` is 1-based."""
+    """One frame of a run. ``x, y, w, h`` is the 0-based box; ``frame`` is 1-based; ``weights``
+    maps classifier names to fusion weights (``row.weight_gray`` reads ``weights["gray"]``, nan
+    if absent)."""
 
     frame: int
     x: float
@@ -56,38 +55,43 @@ class LogRow:
     w: float
     h: float
     confidence: float = NAN
-    weight_gray: float = NAN
-    weight_gradient: float = NAN
     updated: bool = False
     seconds: float = NAN
-    weight_dcf: float = NAN
-    weight_color: float = NAN
+    weights: Mapping[str, float] = field(default_factory=dict)
 
     @property
     def box(self) -> Box:
         """The 0-based ``(x, y, w, h)`` box."""
         return (self.x, self.y, self.w, self.h)
 
+    def __getattr__(self, name: str) -> float:
+        if name.startswith(WEIGHT_PREFIX):
+            return float(self.weights.get(name[len(WEIGHT_PREFIX):], NAN))
+        raise AttributeError(name)
+
 
 def _float(v: Any) -> float:
     return NAN if v is None else float(v)
 
 
-def row_from_result(frame: int, result: Any, seconds: float = NAN) -> LogRow:
-    """A :class:`LogRow` from a :class:`caftrack.interface.TrackResult` (``frame`` 1-based).
+def weights_of(info: Mapping[str, Any]) -> dict[str, float]:
+    """``{name: weight}`` of the ``weight_<name>`` entries of a result's ``info``, in order."""
+    return {k[len(WEIGHT_PREFIX):]: _float(v) for k, v in info.items() if k.startswith(WEIGHT_PREFIX)}
 
-    Reads ``result.box``, ``result.confidence`` (falling back to ``info["confidence"]``) and
-    ``info["weight_<name>"]`` for :data:`WEIGHT_COLUMNS` and ``info["updated"]``; missing -> nan/False.
+
+def row_from_result(frame: int, result: Any, seconds: float = NAN) -> LogRow:
+    """A :class:`LogRow` from a :class:`caftrack.foundation.interface.TrackResult` (``frame`` 1-based).
+
+    Reads ``result.box``, ``result.confidence`` (falling back to ``info["confidence"]``), every
+    ``info["weight_<name>"]`` and ``info["updated"]``; missing -> nan/False.
     """
     info = dict(getattr(result, "info", None) or {})
     x, y, w, h = (float(v) for v in result.box)
     conf = _float(getattr(result, "confidence", None))
     if math.isnan(conf) and "confidence" in info:
         conf = _float(info["confidence"])
-    return LogRow(
-        frame=int(frame), x=x, y=y, w=w, h=h, confidence=conf, updated=bool(info.get("updated", False)),
-        seconds=_float(seconds), **{c: _float(info.get(c)) for c in WEIGHT_COLUMNS},
-    )
+    return LogRow(frame=int(frame), x=x, y=y, w=w, h=h, confidence=conf, updated=bool(info.get("updated", False)),
+                  seconds=_float(seconds), weights=weights_of(info))
 
 
 def _as_row(r: LogRow | Mapping[str, Any]) -> LogRow:
@@ -97,15 +101,12 @@ def _as_row(r: LogRow | Mapping[str, Any]) -> LogRow:
         d = dict(r)
         if "box" in d:
             d["x"], d["y"], d["w"], d["h"] = d.pop("box")
-        d.setdefault("x", d.pop("x0", None))
-        d.setdefault("y", d.pop("y0", None))
-        d.pop("x0", None)
-        d.pop("y0", None)
-        return LogRow(
-            frame=int(d["frame"]), x=_float(d["x"]), y=_float(d["y"]), w=_float(d["w"]), h=_float(d["h"]),
-            confidence=_float(d.get("confidence")), updated=bool(d.get("updated", False)),
-            seconds=_float(d.get("seconds")), **{c: _float(d.get(c)) for c in WEIGHT_COLUMNS},
-        )
+        x = d.get("x", d.get("x0"))
+        y = d.get("y", d.get("y0"))
+        weights = dict(d.get("weights") or {}) | weights_of(d)
+        return LogRow(frame=int(d["frame"]), x=_float(x), y=_float(y), w=_float(d["w"]), h=_float(d["h"]),
+                      confidence=_float(d.get("confidence")), updated=bool(d.get("updated", False)),
+                      seconds=_float(d.get("seconds")), weights=weights)
     raise TypeError(f"a log row must be a LogRow or a mapping, got {type(r).__name__}")
 
 
@@ -113,32 +114,46 @@ def _fmt(v: float) -> str:
     return "nan" if math.isnan(v) else format(v, ".10g")
 
 
-#: the CSV header line (with its line end)
-HEADER_LINE = ",".join(COLUMNS) + "\n"
+def columns(names: Sequence[str]) -> tuple[str, ...]:
+    """The columns of a log of a tracker fusing the classifiers ``names``."""
+    return (*BASE_COLUMNS, *(WEIGHT_PREFIX + n for n in names))
 
 
-def format_log_line(row: LogRow | Mapping[str, Any]) -> str:
-    """One CSV line (with its line end) for ``row``, as :func:`write_track_log` writes it; for
-    logs written as a run goes (:class:`caftrack.atomic.PartialFile`)."""
+def header_line(names: Sequence[str]) -> str:
+    """The CSV header line (with its line end) of a log of the classifiers ``names``."""
+    return ",".join(columns(names)) + "\n"
+
+
+def format_log_line(row: LogRow | Mapping[str, Any], names: Sequence[str]) -> str:
+    """One CSV line (with its line end) for ``row`` under :func:`header_line` of ``names``; for
+    logs written as a run goes (:class:`caftrack.foundation.atomic.PartialFile`)."""
     r = _as_row(row)
     return ",".join([
-        str(r.frame), _fmt(r.x), _fmt(r.y), _fmt(r.w), _fmt(r.h), _fmt(r.confidence),
-        _fmt(r.weight_gray), _fmt(r.weight_gradient), "1" if r.updated else "0", _fmt(r.seconds),
-        _fmt(r.weight_dcf), _fmt(r.weight_color),
+        str(r.frame), _fmt(r.x), _fmt(r.y), _fmt(r.w), _fmt(r.h), _fmt(r.confidence), "1" if r.updated else "0",
+        _fmt(r.seconds), *(_fmt(_float(r.weights.get(n))) for n in names),
     ]) + "\n"
 
 
-def format_track_log(rows: Iterable[LogRow | Mapping[str, Any]]) -> str:
-    """The whole CSV text of ``rows``: :data:`HEADER_LINE` and one :func:`format_log_line` each."""
-    return HEADER_LINE + "".join(format_log_line(r) for r in rows)
+def weight_names(rows: Iterable[LogRow | Mapping[str, Any]]) -> tuple[str, ...]:
+    """The classifier names that have a weight in some row, in order of first appearance."""
+    return tuple(dict.fromkeys(n for r in rows for n in _as_row(r).weights))
 
 
-def write_track_log(path: str | Path, rows: Iterable[LogRow | Mapping[str, Any]]) -> Path:
-    """Write ``rows`` (:class:`LogRow` or mappings with the same keys; ``x0/y0`` or ``box``
-    accepted) as CSV with the columns of the module docstring, atomically. Returns the path."""
+def format_track_log(rows: Iterable[LogRow | Mapping[str, Any]], names: Sequence[str] | None = None) -> str:
+    """The whole CSV text of ``rows`` (weight columns ``names``; default :func:`weight_names`)."""
+    rows = [_as_row(r) for r in rows]
+    names = weight_names(rows) if names is None else tuple(names)
+    return header_line(names) + "".join(format_log_line(r, names) for r in rows)
+
+
+def write_track_log(path: str | Path, rows: Iterable[LogRow | Mapping[str, Any]],
+                    names: Sequence[str] | None = None) -> Path:
+    """Write ``rows`` (:class:`LogRow` or mappings with the same keys, ``weight_<name>`` keys or a
+    ``weights`` mapping; ``x0/y0`` or ``box`` accepted) as CSV with the columns of the module
+    docstring, atomically. Returns the path."""
     p = Path(path)
     p.parent.mkdir(parents=True, exist_ok=True)
-    text = format_track_log(rows)
+    text = format_track_log(rows, names)
     with atomic_path(p) as tmp, open(tmp, "w", newline="", encoding="utf-8") as fh:
         fh.write(text)
     return p
@@ -167,10 +182,11 @@ def read_track_log(path: str | Path) -> list[LogRow]:
         header = [h.strip() for h in header]
         alias = {"x": "x0", "y": "y0"}
         header = [alias.get(h, h) for h in header]
-        missing = [c for c in COLUMNS if c not in header and c not in OPTIONAL_COLUMNS]
+        missing = [c for c in BASE_COLUMNS if c not in header]
         if missing:
             raise AnnotationError(f"track log {p} line 1: missing column(s) {','.join(missing)}")
-        idx = {c: header.index(c) for c in COLUMNS if c in header}
+        idx = {c: header.index(c) for c in BASE_COLUMNS}
+        weight_idx = {h[len(WEIGHT_PREFIX):]: k for k, h in enumerate(header) if h.startswith(WEIGHT_PREFIX)}
         out: list[LogRow] = []
         for lineno, rec in enumerate(rd, start=2):
             if not rec or all(not v.strip() for v in rec):
@@ -190,11 +206,9 @@ def read_track_log(path: str | Path) -> list[LogRow]:
                     x=float(rec[idx["x0"]]), y=float(rec[idx["y0"]]),
                     w=float(rec[idx["w"]]), h=float(rec[idx["h"]]),
                     confidence=float(rec[idx["confidence"]]),
-                    weight_gray=float(rec[idx["weight_gray"]]),
-                    weight_gradient=float(rec[idx["weight_gradient"]]),
                     updated=updated,
                     seconds=float(rec[idx["seconds"]]),
-                    **{c: float(rec[idx[c]]) for c in OPTIONAL_COLUMNS if c in idx},
+                    weights={n: float(rec[k]) for n, k in weight_idx.items()},
                 ))
             except ValueError:
                 raise AnnotationError(

@@ -3,36 +3,32 @@
 Frames are ``uint8`` gray ``(H, W)`` or **BGR** ``(H, W, 3)``; gray frames are written as BGR.
 Boxes are the library's 0-based ``(x, y, w, h)``: a box covers pixels ``x .. x+w-1`` and
 ``y .. y+h-1``, and that is the rectangle drawn. Colours (BGR): tracked box red, ground truth
-green; the fusion-weight bars follow the paper's Fig. 7 / :mod:`caftrack.io.fusion_plot`
-(gray-image model light gray here, since black would vanish on a dark frame; gradient-image
-model blue; caf-plus's correlation filter red and colour model green).
+green; one fusion-weight bar per classifier in the colours of :mod:`caftrack.io.classifier_style`
+(the gray-image model light gray here, since Fig. 7's black would vanish on a dark frame).
 
 Usage::
 
     with AnnotatedVideoWriter("out.mp4", fps=30, frame_size=(360, 240)) as vw:
-        vw.write(frame, box, gt_box=gt, frame_number=1, weight_gray=.5, weight_gradient=.5)
+        vw.write(frame, box, gt_box=gt, frame_number=1, weights={"gray": .5, "gradient": .5})
 """
 
 from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Sequence
+from typing import Mapping, Sequence
 
 import cv2
 import numpy as np
 
 from ..foundation.errors import FrameError
+from .classifier_style import style
 
 #: file suffix -> fourcc
 FOURCCS = {".mp4": "mp4v", ".m4v": "mp4v", ".mov": "mp4v", ".avi": "MJPG"}
 
 TRACK_COLOR = (0, 0, 255)  # red
 GT_COLOR = (0, 200, 0)  # green
-GRAY_MODEL_COLOR = (200, 200, 200)  # light gray (paper: black line)
-GRADIENT_MODEL_COLOR = (255, 80, 0)  # blue (paper: blue line)
-DCF_MODEL_COLOR = (60, 60, 255)  # red (caf-plus's correlation filter)
-COLOR_MODEL_COLOR = (0, 200, 0)  # green (caf-plus's colour model)
 TEXT_COLOR = (255, 255, 255)
 
 
@@ -106,10 +102,7 @@ class AnnotatedVideoWriter:
         box: Sequence[float] | None = None,
         gt_box: Sequence[float] | None = None,
         frame_number: int | None = None,
-        weight_gray: float | None = None,
-        weight_gradient: float | None = None,
-        weight_dcf: float | None = None,
-        weight_color: float | None = None,
+        weights: Mapping[str, float] | None = None,
     ) -> np.ndarray:
         """Return a BGR copy of ``frame`` with the overlays drawn (see :meth:`write`)."""
         if frame.ndim == 2:
@@ -126,12 +119,8 @@ class AnnotatedVideoWriter:
         # fusion weights: text + one bar per classifier that has a weight, bottom-left
         H = img.shape[0]
         bar_len = 60
-        bars = [(label, float(wv), color) for label, wv, color in (
-            ("gray", weight_gray, GRAY_MODEL_COLOR),
-            ("grad", weight_gradient, GRADIENT_MODEL_COLOR),
-            ("dcf", weight_dcf, DCF_MODEL_COLOR),
-            ("color", weight_color, COLOR_MODEL_COLOR),
-        ) if wv is not None and _finite(wv)]
+        bars = [(style(name, k).short, float(wv), style(name, k).bar)
+                for k, (name, wv) in enumerate((weights or {}).items()) if wv is not None and _finite(wv)]
         if bars:
             _panel(img, 0, H - 4 - 14 * len(bars), 80 + bar_len + 6, H)
         for k, (label, wv, color) in enumerate(bars):
@@ -150,16 +139,14 @@ class AnnotatedVideoWriter:
         box: Sequence[float] | None = None,
         gt_box: Sequence[float] | None = None,
         frame_number: int | None = None,
-        weight_gray: float | None = None,
-        weight_gradient: float | None = None,
-        weight_dcf: float | None = None,
-        weight_color: float | None = None,
+        weights: Mapping[str, float] | None = None,
     ) -> None:
         """Draw and write one frame.
 
         ``box``/``gt_box``: 0-based ``(x, y, w, h)`` or ``None``; ``frame_number``: shown as
-        ``#0001`` (1-based by convention); weights: CAF's a_j in [0, 1], skipped when ``None``
-        or NaN (e.g. the first frame).
+        ``#0001`` (1-based by convention); ``weights``: classifier name -> CAF's a_j in [0, 1],
+        one bar each in the tracker's order (:mod:`caftrack.io.classifier_style`), skipped when
+        NaN (e.g. the first frame).
         """
         if self._writer is None:
             raise FrameError(f"video {self.path} is already closed")
@@ -169,8 +156,7 @@ class AnnotatedVideoWriter:
                 f"video {self.path}: frame {self.frames_written + 1} is {w}x{h}, "
                 f"the video is {self.frame_size[0]}x{self.frame_size[1]}"
             )
-        self._writer.write(self.annotate(frame, box, gt_box, frame_number, weight_gray, weight_gradient,
-                                         weight_dcf, weight_color))
+        self._writer.write(self.annotate(frame, box, gt_box, frame_number, weights))
         self.frames_written += 1
 
     def close(self) -> None:

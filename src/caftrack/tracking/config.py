@@ -1,241 +1,516 @@
-"""Every parameter of the CAF tracker, with the paper's value as default.
+"""Every parameter of the CAF tracker: one frozen dataclass per component, the paper's value as default.
+
+:class:`CAFConfig` holds the classifiers to fuse and one section per component, each a frozen
+dataclass with its own settings:
+
+==================  ===============================  ==================================================
+section             class                            what it sets
+==================  ===============================  ==================================================
+``particles``       :class:`ParticleFilterConfig`    particle count, transition, likelihood (III.C)
+``motion``          :class:`MotionConfig`            caf-plus's motion model (size-relative, velocity)
+``fusion``          :class:`FusionConfig`            Eq. (1)-(5) or fixed weights (III.B)
+``update``          :class:`UpdateConfig`            tau of the online update (IV.A), caf-plus's gate
+``autoencoder``     :class:`AutoencoderConfig`       the paper's two classifiers: weights, samples, fine-tuning
+``window``          :class:`WindowConfig`            the search window the filter and colour model share
+``dcf``             :class:`CorrelationFilterConfig`  caf-plus's correlation filter and its seeds
+``color``           :class:`ColorConfig`             caf-plus's colour histograms
+``scale``           :class:`ScaleConfig`             caf-plus's DSST scale filter
+==================  ===============================  ==================================================
 
 Each field's comment names its source: a section or equation of Xin, Du, Shi, "Classifier
 Adaptive Fusion: Deep Learning for Robust Outdoor Vehicle Visual Tracking", IEEE Access 2019
 (``IV.A`` = Section IV.A "Parameter setting"), or, where the paper is silent, the reference
-implementation it builds on (DLT: Wang & Yeung, NIPS 2013; IVT: Ross et al., IJCV 2008) or our
-own choice, marked **gap** with the reason. docs/deviations.md collects the gaps.
+implementation it builds on (DLT: Wang & Yeung, NIPS 2013; IVT: Ross et al., IJCV 2008), the
+literature a caf-plus part comes from, or our own choice, marked **gap** with the reason.
+docs/deviations.md collects the gaps; docs/caf-plus.md the caf-plus levers.
+
+**Validation happens here, in one place, before anything is allocated.** Every field declares
+its type and range (:func:`setting`); creating or changing a section coerces and checks every
+value and raises :class:`~caftrack.foundation.errors.ConfigError` with one line naming the
+field, and :meth:`CAFConfig.check` adds the rules that span sections.
+
+**Variants as data** change settings by dotted key: ``CAFConfig().replace(**{"particles.num_particles":
+600})`` (or ``particles__num_particles=600``), ``caf-plus[motion.velocity=0.0]`` in the registry. The keys of the flat config of
+caftrack 0.1 (``velocity``, ``dcf_padding``, ...) are refused with the new key in the message
+(:data:`RENAMED`).
+
+**Classifiers** are named in :data:`CLASSIFIERS` (name -> the class implementing
+:class:`caftrack.classifiers.base.Classifier`, as ``"module:Class"``); :func:`register_classifier`
+adds one.
 """
 
 from __future__ import annotations
 
+import math
 import numbers
-from dataclasses import asdict, dataclass, fields, replace
-from typing import Literal
+from dataclasses import MISSING, Field, asdict, dataclass, field, fields, replace
+from typing import Any, Literal, Mapping
 
 from ..foundation.errors import ConfigError
 from ..foundation.seeds import check_seed
 
-Fusion = Literal["adaptive", "average", "gray", "gradient"]
-FUSIONS: tuple[str, ...] = ("adaptive", "average", "gray", "gradient")
-#: the classifiers a tracker can fuse: the paper's two auto-encoder classifiers (III.B) and
-#: caf-plus's correlation filter and colour model (docs/caf-plus.md)
-CLASSIFIERS: tuple[str, ...] = ("gray", "gradient", "dcf", "color")
 Precision = Literal["float32", "bfloat16"]
 #: the precisions of the classifiers' matrix products (and of training, ``TrainConfig.precision``)
 PRECISIONS: tuple[str, ...] = ("float32", "bfloat16")
+#: fusion rules: Eq. (1)-(5) (the paper), equal weights 1/M, or the weights given in ``fusion.weights``
+FUSION_RULES: tuple[str, ...] = ("adaptive", "average", "fixed")
+
+#: the classifiers a tracker can fuse, name -> ``"module:Class"`` implementing
+#: :class:`caftrack.classifiers.base.Classifier` (imported when a tracker is built)
+CLASSIFIERS: dict[str, str] = {
+    # the paper's two auto-encoder classifiers (III.B)
+    "gray": "caftrack.classifiers.autoencoder.classifier:AutoencoderClassifier",
+    "gradient": "caftrack.classifiers.autoencoder.classifier:AutoencoderClassifier",
+    # caf-plus's correlation filter and colour model (docs/caf-plus.md)
+    "dcf": "caftrack.classifiers.correlation_filter:CorrelationFilterClassifier",
+    "color": "caftrack.classifiers.color_model:ColorClassifier",
+}
+
+
+def register_classifier(name: str, target: Any) -> None:
+    """Make classifier ``name`` available to ``CAFConfig.classifiers``: ``target`` is the class (or
+    ``"module:Class"``) implementing :class:`caftrack.classifiers.base.Classifier`."""
+    if not isinstance(name, str) or not name.isidentifier():
+        raise ConfigError(f"a classifier name must be an identifier, got {name!r}")
+    CLASSIFIERS[name] = target
+
+
+def setting(default: Any, lo: float | None = None, hi: float | None = None, *, lo_open: bool = False,
+            kind: type | None = None, choices: tuple[str, ...] | None = None, length: int | None = None,
+            zero_or_at_least: float | None = None) -> Any:
+    """A settings field: its default, its type (``kind``; default: the default's type) and its
+    range: ``[lo, hi]`` (``lo_open``: ``(lo, hi]``), one of ``choices``, a tuple of ``length``
+    values each in the range, or ``zero_or_at_least``: 0 or at least that value."""
+    meta = {"lo": lo, "hi": hi, "lo_open": lo_open, "kind": kind, "choices": choices, "length": length,
+            "zero_or_at_least": zero_or_at_least}
+    return field(default=default, metadata=meta)
+
+
+def _article(word: str) -> str:
+    return "an" if word[:1] in "aeiou" else "a"
+
+
+def _check_number(where: str, value: Any, kind: type, meta: Mapping[str, Any]) -> Any:
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise ConfigError(f"{where} takes {_article(kind.__name__)} {kind.__name__}, got {value!r}")
+    if kind is int:
+        if not isinstance(value, numbers.Integral):
+            raise ConfigError(f"{where} takes an int, got {value!r}")
+        value = int(value)
+    else:
+        value = float(value)
+        if not math.isfinite(value):
+            raise ConfigError(f"{where} must be finite, got {value!r}")
+    lo, hi, z = meta["lo"], meta["hi"], meta["zero_or_at_least"]
+    if z is not None:
+        if value != 0 and not z <= value <= (hi if hi is not None else math.inf):
+            raise ConfigError(f"{where} must be 0 (off) or in [{z:g}, {hi:g}], got {value!r}")
+        return value
+    below = lo is not None and (value <= lo if meta["lo_open"] else value < lo)
+    if below or (hi is not None and value > hi):
+        left = "(" if meta["lo_open"] else "["
+        raise ConfigError(f"{where} must be in {left}{lo:g}, {hi:g}], got {value!r}")
+    return value
+
+
+def _coerce(section: str, f: Field, value: Any) -> Any:
+    """``value`` of field ``f`` of ``section``, coerced to its type and checked against its range."""
+    meta = f.metadata
+    where = f"{section}.{f.name}" if section else f.name
+    default = f.default if f.default is not MISSING else None
+    kind = meta.get("kind") or type(default)
+    if value is None and default is None:
+        return None
+    if meta.get("choices") is not None:
+        if value not in meta["choices"]:
+            raise ConfigError(f"{where} must be one of {', '.join(meta['choices'])}; got {value!r}")
+        return str(value)
+    if kind is bool:
+        if not isinstance(value, bool):
+            raise ConfigError(f"{where} takes true or false, got {value!r}")
+        return value
+    if kind is str:
+        if not isinstance(value, str):
+            raise ConfigError(f"{where} takes a string, got {value!r}")
+        return value
+    if kind is tuple:
+        if not isinstance(value, (tuple, list)):
+            raise ConfigError(f"{where} takes a tuple, got {value!r}")
+        if meta.get("length") is not None and len(value) != meta["length"]:
+            raise ConfigError(f"{where} takes {meta['length']} values, got {len(value)}")
+        return tuple(_check_number(f"{where}[{i}]", v, float, meta) for i, v in enumerate(value))
+    return _check_number(where, value, kind, meta)
 
 
 @dataclass(frozen=True)
-class CAFConfig:
-    # --- particle filter (III.C, IV.A) -------------------------------------------------
-    num_particles: int = 1000  # IV.A "sampling particle number was set to 1000"
+class Section:
+    """Base of every settings dataclass: every value is coerced and range-checked on creation."""
+
+    #: the section's key in :class:`CAFConfig` (error messages, dotted keys)
+    KEY = ""
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            object.__setattr__(self, f.name, _coerce(self.KEY, f, getattr(self, f.name)))
+        self.check()
+
+    def check(self) -> None:
+        """Rules between this section's fields (after each field's own range)."""
+
+    def replace(self, **changes: Any):
+        """A copy with ``changes`` applied (validated); an unknown name raises :class:`ConfigError`."""
+        names = [f.name for f in fields(self)]
+        unknown = sorted(set(changes) - set(names))
+        if unknown:
+            where = f"{self.KEY}." if self.KEY else ""
+            raise ConfigError(f"unknown parameter {where}{unknown[0]}; valid: {', '.join(where + n for n in names)}")
+        return replace(self, **changes)
+
+
+@dataclass(frozen=True)
+class ParticleFilterConfig(Section):
+    """The particle filter (III.C, IV.A; :mod:`caftrack.tracking.particle_filter`)."""
+
+    KEY = "particles"
+    #: IV.A "sampling particle number was set to 1000". At most 100,000: each particle is a
+    #: 32x32 patch per auto-encoder classifier (100,000 particles: about 0.8 GB a frame).
+    num_particles: int = setting(1000, 2, 100_000)
     #: std of the zero-mean Gaussian transition (III.C) over the IVT affine parameters
     #: (x px, y px, scale, rotation rad, aspect, skew). Gap: the paper gives no values. DLT's
     #: per-sequence settings use 4 px translation (e.g. car4 [4, 4, .02, 0, .001, 0], car11
     #: [4, 4, .005, 0, .001, 0]); we start from [4, 4, .01, 0, .005, 0]. 8 px tracked fast targets better on
     #: our tuning set (Crossing, Couple, Girl, FaceOcc1, 150 frames each; mean IoU 0.58 -> 0.68),
-    #: which holds none of the vehicle sequences we report on.
-    transition_std: tuple[float, float, float, float, float, float] = (8.0, 8.0, 0.01, 0.0, 0.005, 0.0)
-    likelihood_sigma: float = 0.001  # IV.A std of the observation likelihood, Eq. (9)
+    #: which holds none of the vehicle sequences we report on. Each value in [0, 1000].
+    transition_std: tuple[float, ...] = setting((8.0, 8.0, 0.01, 0.0, 0.005, 0.0), 0.0, 1000.0, kind=tuple,
+                                                length=6)
+    likelihood_sigma: float = setting(0.001, 0.0, 1000.0, lo_open=True)  # IV.A std of the likelihood, Eq. (9)
     #: Gap: Algorithm 1 says "importance sampling" without a resampling rule; like IVT/DLT we
     #: resample multinomially from the weights of Eq. (11) before propagating each frame.
-    resample_every_frame: bool = True
-    patch_size: int = 32  # III.A the networks take 32x32 patches (fixed: the encoders have 1024 inputs)
+    resample_every_frame: bool = setting(True)
 
-    # --- adaptive fusion (III.B, Eq. 1-5, 8) --------------------------------------------
-    fusion: Fusion = "adaptive"  # III.B; "average" = fixed 0.5/0.5, "gray"/"gradient" = one network
-    top_fraction: float = 0.10  # III.B "first 10% particles with maximum confidence"
+
+@dataclass(frozen=True)
+class MotionConfig(Section):
+    """caf-plus's motion model (:mod:`caftrack.tracking.motion`); all 0 = the paper's random walk."""
+
+    KEY = "motion"
+    #: translation std of the transition as a fraction of the target's size sqrt(w h); 0 = use
+    #: particles.transition_std's pixels (the paper's fixed random walk)
+    relative_translation_std: float = setting(0.0, 0.0, 10.0)
+    #: scale and aspect std of the transition as fractions of the current scale / aspect;
+    #: 0 = use particles.transition_std's absolute values
+    relative_scale_std: float = setting(0.0, 0.0, 1.0)
+    relative_aspect_std: float = setting(0.0, 0.0, 1.0)
+    #: fraction of the last frame's displacement added to every particle (constant velocity)
+    velocity: float = setting(0.0, 0.0, 2.0)
+    #: aspect (h/w) kept within [a0 / bound, a0 * bound] of the first frame's a0; 0 = free
+    aspect_bound: float = setting(0.0, hi=100.0, zero_or_at_least=1.0)
+
+
+@dataclass(frozen=True)
+class FusionConfig(Section):
+    """How the classifiers' confidences are combined (III.B; :mod:`caftrack.tracking.fusion`)."""
+
+    KEY = "fusion"
+    #: "adaptive" = Eq. (1)-(5) (III.B); "average" = 1/M each; "fixed" = ``weights`` (one per
+    #: classifier; a classifier with weight 0 is not run: caf-gray, caf-gradient)
+    rule: str = setting("adaptive", choices=FUSION_RULES)
+    weights: tuple[float, ...] = setting((), 0.0, 1e6, kind=tuple)
+    top_fraction: float = setting(0.10, 0.0, 1.0, lo_open=True)  # III.B "first 10% particles with maximum confidence"
     #: Gap: Eq. (4) divides by |u_j - u| * sigma_j^2, which is 0 for identical means or
-    #: identical particles. Both factors are floored at this epsilon (see fusion.py).
-    fusion_eps: float = 1e-6
+    #: identical particles. Both factors are floored at this epsilon (see fusion.py); at most
+    #: 0.01 (a larger floor overrides real spreads of a pixel).
+    eps: float = setting(1e-6, 0.0, 1e-2, lo_open=True)
 
-    # --- online update (III.C, IV.A) ----------------------------------------------------
-    update_threshold: float = 0.8  # IV.A "confidence threshold was set to 0.8" (tau)
-    num_positives: int = 10  # IV.A positive samples for fine-tuning
-    num_negatives: int = 100  # IV.A negative samples for fine-tuning
-    update_iterations: int = 5  # IV.A "iteration times ... 5 for the fine-tuning"
+    def check(self) -> None:
+        if self.rule == "fixed" and not sum(self.weights) > 0:
+            raise ConfigError("fusion.rule=fixed needs fusion.weights, one per classifier, not all 0")
+        if self.rule != "fixed" and self.weights:
+            raise ConfigError(f"fusion.weights are for fusion.rule=fixed, not {self.rule}")
+
+
+@dataclass(frozen=True)
+class UpdateConfig(Section):
+    """When the classifiers learn (III.C, IV.A)."""
+
+    KEY = "update"
+    #: IV.A "confidence threshold was set to 0.8" (tau): below it the sample-trained classifiers
+    #: (the auto-encoders) are fine-tuned
+    threshold: float = setting(0.8, 0.0, 1.0)
+    #: caf-plus's update gate: below this max fused confidence the frame is not learned from at
+    #: all (no new positive, no fine-tuning, no filter / histogram / scale update), so an occluder
+    #: is not learned as the target; 0 = learn from every frame (the paper)
+    gate: float = setting(0.0, 0.0, 1.0)
+
+
+@dataclass(frozen=True)
+class AutoencoderConfig(Section):
+    """The paper's two classifiers: offline-trained encoder + sigmoid unit, fine-tuned online
+    (III.B, III.C; :mod:`caftrack.classifiers.autoencoder`)."""
+
+    KEY = "autoencoder"
+    weights: str | None = setting(None, kind=str)  # a weights .safetensors; None = the shipped weights
+    #: precision of the forward passes over the particles: "float32" (exact) or "bfloat16"
+    #: (torch.autocast; fine-tuning stays float32). docs/caf-plus.md has its accuracy.
+    precision: str = setting("float32", choices=PRECISIONS)
+    # --- online update (III.C, IV.A) ---
+    num_positives: int = setting(10, 1, 1000)  # IV.A positive samples for fine-tuning
+    num_negatives: int = setting(100, 1, 10_000)  # IV.A negative samples for fine-tuning
+    iterations: int = setting(5, 0, 10_000)  # IV.A "iteration times ... 5 for the fine-tuning"
     #: Gap: the paper does not give the online learning rate (DLT's nntrain used 0.1 with
     #: momentum 0.5 in mini-batches of 10). With full-batch gradient descent (III.C) and only 5
     #: iterations, lr 1 (the paper's offline rate) adapts; 0.1 barely moves the classifier.
-    update_learning_rate: float = 1.0
-    update_weight_decay: float = 2e-3  # gap: DLT's online weightPenaltyL2
-    #: Gap: negatives are shifted by N(0, (size/neg_spread)^2) and rejected while inside a
-    #: quarter of the box, as in DLT's sampleNeg (width 8).
-    negative_spread: float = 8.0
-    negative_min_shift: float = 0.25
+    learning_rate: float = setting(1.0, 0.0, 100.0)
+    weight_decay: float = setting(2e-3, 0.0, 1.0)  # gap: DLT's online weightPenaltyL2
+    #: Gap: negatives are shifted by N(0, (size/spread)^2) and rejected while inside
+    #: ``min_shift`` of the box, as in DLT's sampleNeg (width 8, a quarter of the box).
+    negative_spread: float = setting(8.0, 0.0, 1000.0, lo_open=True)
+    negative_min_shift: float = setting(0.25, 0.0, 10.0)
     #: Gap: DLT's negatives differ from the target only in position, and the box then drifts to
     #: larger sizes (the classifiers accept a box holding the target plus background). A
     #: log-normal scale jitter of the negatives (std 0.3; 0 = DLT) teaches them to reject wrong
     #: sizes: tuning-set mean IoU over 300 frames 0.64 -> 0.68.
-    negative_scale_std: float = 0.3
-
-    # --- first-frame fine-tuning (III.B) ------------------------------------------------
+    negative_scale_std: float = setting(0.3, 0.0, 2.0)
+    # --- first-frame fine-tuning (III.B) ---
     #: Gap: the paper fine-tunes "using the positive and negative samples in the first frame"
     #: without counts or schedule; DLT used its 3x3-shift positives and sampled negatives for 20
     #: epochs of mini-batch SGD. We run 50 full-batch iterations at lr 1 (tuning set above: mean
     #: IoU 0.39 with 20 iterations at lr 0.1, 0.58 with these).
-    init_positives: int = 10
-    init_negatives: int = 100
-    init_iterations: int = 50
-    init_learning_rate: float = 1.0
+    init_positives: int = setting(10, 1, 1000)
+    init_negatives: int = setting(100, 1, 10_000)
+    init_iterations: int = setting(50, 0, 10_000)
+    init_learning_rate: float = setting(1.0, 0.0, 100.0)
+    #: caf-plus: the fine-tuning positives keep the first frame's positives (long-term memory)
+    #: besides the first patch and the recent tracked patches
+    keep_first_positives: bool = setting(False)
 
-    # --- caf-plus levers (docs/caf-plus.md). The defaults are the paper's tracker: every lever
-    # off, so CAFConfig() is `caf`; CAFConfig.plus() turns them on. ---------------------------
-    #: classifiers fused by Eq. (1)-(5), (8) when fusion = "adaptive" (M = len). The paper: the
-    #: two auto-encoder classifiers. "dcf" = correlation filter on HOG + intensity
-    #: (correlation_filter.py), "color" = colour histograms (color_model.py).
-    classifiers: tuple[str, ...] = ("gray", "gradient")
-    #: translation std of the transition as a fraction of the target's size sqrt(w h); 0 = use
-    #: transition_std's pixels (the paper's fixed random walk)
-    relative_translation_std: float = 0.0
-    #: scale and aspect std of the transition as fractions of the current scale / aspect;
-    #: 0 = use transition_std's absolute values
-    relative_scale_std: float = 0.0
-    relative_aspect_std: float = 0.0
-    #: fraction of the last frame's displacement added to every particle (constant velocity)
-    velocity: float = 0.0
-    #: fraction of the particles drawn around the correlation filter's peak (needs "dcf"), with
-    #: translation std seed_std x sqrt(w h)
-    seed_fraction: float = 0.0
-    seed_std: float = 0.05
-    #: aspect (h/w) kept within [a0 / bound, a0 * bound] of the first frame's a0; 0 = free
-    aspect_bound: float = 0.0
-    #: the box's scale from the DSST scale filter (scale_filter.py) at the estimated centre
-    scale_filter: bool = False
-    scale_count: int = 17
-    scale_step: float = 1.03
-    scale_learning_rate: float = 0.025
-    #: update gate: below this max fused confidence the frame is not learned from (no new
-    #: positive, no fine-tuning, no filter / histogram update), so an occluder is not learned
-    update_gate: float = 0.0
-    #: fine-tuning positives keep the first frame's 10 positives (long-term memory) besides
-    #: the recent tracked patches
-    keep_first_positives: bool = False
-    # correlation filter (correlation_filter.py; values of DSST / Staple where they exist)
-    dcf_padding: float = 1.5  # window = target + padding x mean side, each way
-    dcf_cell: int = 4  # fHOG cell, pixels of the template
-    dcf_template_area: int = 96 * 96  # template pixels (the window is resampled to this area)
-    dcf_lambda: float = 1e-3
-    dcf_sigma_factor: float = 1.0 / 16
-    dcf_learning_rate: float = 0.01  # Staple learning_rate_cf
-    # colour model (color_model.py; Staple's values)
-    color_learning_rate: float = 0.04
-    color_inner: float = 0.2
+    def check(self) -> None:
+        # a negative is redrawn while both shifts are within min_shift x size, shifts ~ N(0, (size/spread)^2):
+        # beyond 3 std the rejection sampling would run for ever (DLT's 0.25 x 8 = 2 std)
+        if self.negative_min_shift * self.negative_spread > 3.0:
+            raise ConfigError(f"autoencoder.negative_min_shift x negative_spread must be at most 3 (std of the "
+                              f"shifts), got {self.negative_min_shift * self.negative_spread:g}")
 
-    # --- speed ----------------------------------------------------------------------------
-    #: precision of the classifiers' forward passes over the particles: "float32" (exact) or
-    #: "bfloat16" (torch.autocast; fine-tuning stays float32). docs/caf-plus.md has its accuracy.
-    precision: Precision = "float32"
 
-    # --- misc ---------------------------------------------------------------------------
-    seed: int = 0  # every random choice (particles, negatives) draws from this seed
-    weights: str | None = None  # path to a weights .safetensors; None = the shipped weights
-    threads: int | None = None  # torch intra-op threads; None = leave torch's default
+@dataclass(frozen=True)
+class WindowConfig(Section):
+    """The search window of the correlation filter and the colour model (:mod:`caftrack.classifiers.search_window`)."""
 
-    def replace(self, **changes) -> "CAFConfig":
-        """A copy with ``changes`` applied (validated); an unknown name raises :class:`ConfigError`."""
-        unknown = sorted(set(changes) - set(field_names()))
-        if unknown:
-            raise ConfigError(f"unknown CAFConfig parameter {unknown[0]!r}; valid: {', '.join(field_names())}")
-        return replace(self, **changes)  # __post_init__ coerces and checks every field
+    KEY = "window"
+    padding: float = setting(1.5, 0.0, 10.0, lo_open=True)  # window = target + padding x mean side, each way (KCF)
+    cell: int = setting(4, 1, 16)  # fHOG cell, pixels of the template
+    #: template pixels (the window is resampled to this area); DSST / Staple's fixed area
+    template_area: int = setting(96 * 96, 16, 512 * 512)
+
+    def check(self) -> None:
+        if self.template_area < 16 * self.cell**2:
+            raise ConfigError(f"window.template_area must hold at least 4x4 cells of {self.cell} px "
+                              f"({16 * self.cell ** 2}), got {self.template_area}")
+
+
+@dataclass(frozen=True)
+class CorrelationFilterConfig(Section):
+    """caf-plus's correlation filter (:mod:`caftrack.classifiers.correlation_filter`; DSST / Staple values)."""
+
+    KEY = "dcf"
+    lam: float = setting(1e-3, 0.0, 1e3, lo_open=True)  # ridge regularisation lambda
+    sigma_factor: float = setting(1.0 / 16, 0.0, 10.0, lo_open=True)  # label std / sqrt(target cells)
+    learning_rate: float = setting(0.01, 0.0, 1.0)  # Staple learning_rate_cf
+    #: fraction of the particles drawn around the filter's peak each frame, with translation std
+    #: seed_std x sqrt(w h) (docs/caf-plus.md, lever 2)
+    seed_fraction: float = setting(0.0, 0.0, 1.0)
+    seed_std: float = setting(0.05, 0.0, 10.0)
+
+
+@dataclass(frozen=True)
+class ColorConfig(Section):
+    """caf-plus's colour histograms (:mod:`caftrack.classifiers.color_model`; Staple's values)."""
+
+    KEY = "color"
+    learning_rate: float = setting(0.04, 0.0, 1.0)
+    inner: float = setting(0.2, 0.0, 0.9)  # the box shrunk by inner x its mean side for the foreground
+
+
+@dataclass(frozen=True)
+class ScaleConfig(Section):
+    """caf-plus's DSST scale filter (:mod:`caftrack.classifiers.scale_filter`)."""
+
+    KEY = "scale"
+    enabled: bool = setting(False)  # the box's scale from the scale filter at the estimated centre
+    count: int = setting(17, 3, 101)  # scales searched (DSST: 33 of 1.02; 17 of 1.03 cover the same +-27%)
+    step: float = setting(1.03, 1.0, 1.5, lo_open=True)
+    learning_rate: float = setting(0.025, 0.0, 1.0)  # DSST
+
+
+#: CAFConfig's sections, key -> class
+SECTIONS: dict[str, type[Section]] = {c.KEY: c for c in (
+    ParticleFilterConfig, MotionConfig, FusionConfig, UpdateConfig, AutoencoderConfig, WindowConfig,
+    CorrelationFilterConfig, ColorConfig, ScaleConfig)}
+
+
+@dataclass(frozen=True)
+class CAFConfig(Section):
+    """The CAF tracker's settings: the classifiers to fuse, one section per component, seed and threads.
+
+    ``CAFConfig()`` is the paper's tracker (``caf``); :meth:`plus` the ``caf-plus`` preset.
+    """
+
+    #: classifiers fused by Eq. (1)-(5), (8) (M = len), names of :data:`CLASSIFIERS`. The paper:
+    #: the two auto-encoder classifiers, gray and gradient.
+    classifiers: tuple[str, ...] = field(default=("gray", "gradient"))
+    particles: ParticleFilterConfig = field(default_factory=ParticleFilterConfig)
+    motion: MotionConfig = field(default_factory=MotionConfig)
+    fusion: FusionConfig = field(default_factory=FusionConfig)
+    update: UpdateConfig = field(default_factory=UpdateConfig)
+    autoencoder: AutoencoderConfig = field(default_factory=AutoencoderConfig)
+    window: WindowConfig = field(default_factory=WindowConfig)
+    dcf: CorrelationFilterConfig = field(default_factory=CorrelationFilterConfig)
+    color: ColorConfig = field(default_factory=ColorConfig)
+    scale: ScaleConfig = field(default_factory=ScaleConfig)
+    seed: int = field(default=0)  # every random choice (particles, negatives) draws from this seed
+    threads: int | None = field(default=None)  # torch intra-op threads; None = leave torch's default
+
+    def __post_init__(self) -> None:
+        names = self.classifiers
+        if not isinstance(names, (tuple, list)) or not names or not all(isinstance(n, str) for n in names):
+            raise ConfigError(f"classifiers takes a tuple of classifier names, got {names!r}")
+        unknown = [n for n in names if n not in CLASSIFIERS]
+        if unknown or len(set(names)) != len(names):
+            raise ConfigError(f"classifiers must be distinct names of {', '.join(CLASSIFIERS)}; got {tuple(names)!r}")
+        object.__setattr__(self, "classifiers", tuple(names))
+        for key, cls in SECTIONS.items():
+            value = getattr(self, key)
+            if isinstance(value, dict):
+                value = cls(**value)
+            if not isinstance(value, cls):
+                raise ConfigError(f"{key} takes a {cls.__name__} (or dotted keys such as {key}."
+                                  f"{fields(cls)[0].name}=...), got {value!r}")
+            object.__setattr__(self, key, value)
+        if isinstance(self.seed, bool) or not isinstance(self.seed, numbers.Integral):
+            raise ConfigError(f"seed takes an int, got {self.seed!r}")
+        object.__setattr__(self, "seed", int(self.seed))
+        check_seed(self.seed)
+        if self.threads is not None:
+            if isinstance(self.threads, bool) or not isinstance(self.threads, numbers.Integral) \
+                    or not 1 <= self.threads <= 1024:
+                raise ConfigError(f"threads must be an int in [1, 1024] or None, got {self.threads!r}")
+            object.__setattr__(self, "threads", int(self.threads))
+        self.check()
+
+    def check(self) -> None:
+        m = len(self.classifiers)
+        if self.fusion.rule == "fixed" and len(self.fusion.weights) != m:
+            raise ConfigError(f"fusion.weights takes one weight per classifier ({m}), got {len(self.fusion.weights)}")
+        n_top = self.fusion.top_fraction * self.particles.num_particles
+        if round(n_top) < 2:
+            raise ConfigError(f"fusion.top_fraction x particles.num_particles must be at least 2 particles "
+                              f"(Eq. 2 divides by n - 1), got {n_top:g}")
+        if self.dcf.seed_fraction > 0 and "dcf" not in self.classifiers:
+            raise ConfigError("dcf.seed_fraction > 0 seeds particles at the correlation filter's peak: "
+                              "add 'dcf' to classifiers")
+
+    def replace(self, **changes: Any) -> "CAFConfig":
+        """A copy with ``changes`` applied and validated. Keys are top-level fields (``seed``,
+        ``classifiers``, a whole section) or ``section.field`` (``**{"motion.velocity": 0.0}``, or
+        as a keyword ``motion__velocity=0.0``); an unknown key raises :class:`ConfigError`, a key
+        of caftrack 0.1's flat config names its new key."""
+        top: dict[str, Any] = {}
+        nested: dict[str, dict[str, Any]] = {}
+        for key, value in changes.items():
+            section, dot, name = key.replace("__", ".", 1).partition(".")
+            if dot:
+                if section not in SECTIONS:
+                    raise ConfigError(f"unknown parameter {key}: no section {section!r}; "
+                                      f"sections: {', '.join(SECTIONS)}")
+                nested.setdefault(section, {})[name] = value
+            elif key in RENAMED:
+                raise ConfigError(f"parameter {key} is now {RENAMED[key]} (caftrack 0.2 groups the settings by "
+                                  f"component; docs/caf-plus.md 'Variant keys')")
+            elif key in _TOP_LEVEL:
+                top[key] = value
+            else:
+                raise ConfigError(f"unknown parameter {key}; top-level: {', '.join(_TOP_LEVEL)}; "
+                                  f"sections: {', '.join(SECTIONS)} (keys such as motion.velocity)")
+        for section, values in nested.items():
+            base = top.get(section, getattr(self, section))
+            if not isinstance(base, SECTIONS[section]):
+                base = getattr(self, section)
+            top[section] = base.replace(**values)
+        return replace(self, **top)
+
+    def value(self, key: str) -> Any:
+        """The value of a top-level or dotted key (``"motion.velocity"``)."""
+        section, dot, name = key.partition(".")
+        return getattr(getattr(self, section), name) if dot else getattr(self, key)
 
     @classmethod
-    def plus(cls, **changes) -> "CAFConfig":
+    def plus(cls, **changes: Any) -> "CAFConfig":
         """The ``caf-plus`` preset (docs/caf-plus.md), with ``changes`` applied."""
         return cls().replace(**{**PLUS, **changes})
 
     def to_dict(self) -> dict:
         return asdict(self)
 
-    def __post_init__(self) -> None:
-        for f in fields(self):
-            object.__setattr__(self, f.name, _coerce(f.name, getattr(self, f.name)))
-        check_seed(self.seed)
-        object.__setattr__(self, "transition_std", tuple(float(v) for v in self.transition_std))
-        if self.fusion not in FUSIONS:
-            raise ConfigError(f"fusion must be one of {FUSIONS}, got {self.fusion!r}")
-        if self.num_particles < 2:
-            raise ConfigError("num_particles must be at least 2")
-        if not 0 < self.top_fraction <= 1:
-            raise ConfigError("top_fraction must be in (0, 1]")
-        if self.likelihood_sigma <= 0:
-            raise ConfigError("likelihood_sigma must be > 0")
-        if self.patch_size != 32:
-            raise ConfigError("patch_size must be 32: the auto-encoders take 32x32 = 1024 inputs")
-        if len(self.transition_std) != 6:
-            raise ConfigError("transition_std needs 6 values")
-        bad = [c for c in self.classifiers if c not in CLASSIFIERS]
-        if bad or not self.classifiers or len(set(self.classifiers)) != len(self.classifiers):
-            raise ConfigError(f"classifiers must be distinct names from {CLASSIFIERS}, got {self.classifiers!r}")
-        if self.fusion in ("gray", "gradient") and self.classifiers != ("gray", "gradient"):
-            raise ConfigError(f"fusion={self.fusion!r} runs one auto-encoder classifier; leave classifiers as is")
-        if self.fusion == "average" and len(self.classifiers) < 2:
-            raise ConfigError("fusion='average' needs at least two classifiers")
-        if self.seed_fraction and "dcf" not in self.classifiers:
-            raise ConfigError("seed_fraction > 0 seeds particles at the correlation filter's peak: "
-                              "add 'dcf' to classifiers")
-        for name in ("relative_translation_std", "relative_scale_std", "relative_aspect_std", "velocity",
-                     "seed_std", "update_gate", "dcf_learning_rate", "color_learning_rate", "scale_learning_rate"):
-            if not getattr(self, name) >= 0:
-                raise ConfigError(f"{name} must be >= 0")
-        if not 0 <= self.seed_fraction <= 1:
-            raise ConfigError("seed_fraction must be in [0, 1]")
-        if self.aspect_bound and self.aspect_bound < 1:
-            raise ConfigError("aspect_bound must be 0 (free) or >= 1")
-        if self.precision not in PRECISIONS:
-            raise ConfigError(f"precision must be one of {PRECISIONS}, got {self.precision!r}")
-        if self.dcf_cell < 1 or self.dcf_template_area < 16 * self.dcf_cell**2:
-            raise ConfigError("dcf_template_area must hold at least 4x4 cells")
-        if self.scale_count < 3 or self.scale_step <= 1:
-            raise ConfigError("scale_count must be >= 3 and scale_step > 1")
-        if self.dcf_padding <= 0 or self.dcf_lambda <= 0 or self.dcf_sigma_factor <= 0:
-            raise ConfigError("dcf_padding, dcf_lambda and dcf_sigma_factor must be > 0")
 
-
-#: fields whose default is None and what they take otherwise
-_OPTIONAL = {"weights": str, "threads": int}
-
-
-def _coerce(name: str, value):
-    """``value`` as the type of field ``name``'s default (an int is accepted for a float), else
-    :class:`ConfigError`."""
-    default = getattr(CAFConfig, name, None)
-    kind = _OPTIONAL.get(name, type(default))
-    if value is None and name in _OPTIONAL:
-        return None
-    if isinstance(value, bool) and kind is not bool:
-        raise ConfigError(f"CAFConfig.{name} takes a {kind.__name__}, got {value!r}")
-    if kind is float and isinstance(value, numbers.Real):
-        return float(value)
-    if kind is int and isinstance(value, numbers.Integral):
-        return int(value)
-    if kind is tuple and isinstance(value, list):
-        value = tuple(value)
-    if kind is int and isinstance(value, bool) or not isinstance(value, kind):
-        raise ConfigError(f"CAFConfig.{name} takes a {kind.__name__}, got {value!r}")
-    return value
+_TOP_LEVEL: tuple[str, ...] = tuple(f.name for f in fields(CAFConfig))
 
 
 def field_names() -> tuple[str, ...]:
-    """Every CAFConfig parameter name, in declaration order."""
-    return tuple(f.name for f in fields(CAFConfig))
+    """Every settable key: ``classifiers``, ``seed``, ``threads`` and each ``section.field``."""
+    keys = ["classifiers"]
+    for key, cls in SECTIONS.items():
+        keys += [f"{key}.{f.name}" for f in fields(cls)]
+    return (*keys, "seed", "threads")
 
 
-#: the caf-plus preset: CAFConfig.plus() = CAFConfig(**PLUS). Each value's reason and its
-#: ablation are in docs/caf-plus.md.
-PLUS: dict[str, object] = {
+#: the flat keys of caftrack 0.1's CAFConfig and where they are now (old results folders named
+#: ``caf-plus[velocity=0.0]`` correspond to ``caf-plus[motion.velocity=0.0]``)
+RENAMED: dict[str, str] = {
+    "num_particles": "particles.num_particles", "transition_std": "particles.transition_std",
+    "likelihood_sigma": "particles.likelihood_sigma", "resample_every_frame": "particles.resample_every_frame",
+    "fusion_eps": "fusion.eps", "top_fraction": "fusion.top_fraction",
+    "update_threshold": "update.threshold", "update_gate": "update.gate",
+    "num_positives": "autoencoder.num_positives", "num_negatives": "autoencoder.num_negatives",
+    "update_iterations": "autoencoder.iterations", "update_learning_rate": "autoencoder.learning_rate",
+    "update_weight_decay": "autoencoder.weight_decay", "negative_spread": "autoencoder.negative_spread",
+    "negative_min_shift": "autoencoder.negative_min_shift", "negative_scale_std": "autoencoder.negative_scale_std",
+    "init_positives": "autoencoder.init_positives", "init_negatives": "autoencoder.init_negatives",
+    "init_iterations": "autoencoder.init_iterations", "init_learning_rate": "autoencoder.init_learning_rate",
+    "keep_first_positives": "autoencoder.keep_first_positives", "precision": "autoencoder.precision",
+    "weights": "autoencoder.weights", "patch_size": "(fixed at 32: the encoders take 1024 inputs)",
+    "relative_translation_std": "motion.relative_translation_std",
+    "relative_scale_std": "motion.relative_scale_std", "relative_aspect_std": "motion.relative_aspect_std",
+    "velocity": "motion.velocity", "aspect_bound": "motion.aspect_bound",
+    "seed_fraction": "dcf.seed_fraction", "seed_std": "dcf.seed_std",
+    "scale_filter": "scale.enabled", "scale_count": "scale.count", "scale_step": "scale.step",
+    "scale_learning_rate": "scale.learning_rate",
+    "dcf_padding": "window.padding", "dcf_cell": "window.cell", "dcf_template_area": "window.template_area",
+    "dcf_lambda": "dcf.lam", "dcf_sigma_factor": "dcf.sigma_factor", "dcf_learning_rate": "dcf.learning_rate",
+    "color_learning_rate": "color.learning_rate", "color_inner": "color.inner",
+}
+
+#: the paper's fusion and its ablations as settings: ``caf``, ``caf-average``, ``caf-gray``, ``caf-gradient``
+FUSION_MODES: dict[str, dict[str, Any]] = {
+    "adaptive": {},
+    "average": {"fusion.rule": "average"},
+    "gray": {"fusion.rule": "fixed", "fusion.weights": (1.0, 0.0)},
+    "gradient": {"fusion.rule": "fixed", "fusion.weights": (0.0, 1.0)},
+}
+
+#: the caf-plus preset: CAFConfig.plus() = CAFConfig().replace(**PLUS). Each value's reason and
+#: its ablation are in docs/caf-plus.md.
+PLUS: dict[str, Any] = {
     "classifiers": ("gray", "gradient", "dcf", "color"),
-    "num_particles": 400,
-    "relative_translation_std": 0.1,
-    "relative_scale_std": 0.01,
-    "relative_aspect_std": 0.0,
-    "transition_std": (0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
-    "velocity": 0.5,
-    "seed_fraction": 0.25,
-    "dcf_padding": 2.0,
-    "aspect_bound": 1.0,
-    "scale_filter": True,
-    "update_gate": 0.3,
-    "keep_first_positives": True,
+    "particles.num_particles": 400,
+    "particles.transition_std": (0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
+    "motion.relative_translation_std": 0.1,
+    "motion.relative_scale_std": 0.01,
+    "motion.relative_aspect_std": 0.0,
+    "motion.velocity": 0.5,
+    "motion.aspect_bound": 1.0,
+    "dcf.seed_fraction": 0.25,
+    "window.padding": 2.0,
+    "scale.enabled": True,
+    "update.gate": 0.3,
+    "autoencoder.keep_first_positives": True,
 }

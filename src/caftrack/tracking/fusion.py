@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import torch
 
-from ..classifiers.autoencoder.channels import Channel
+from .config import FusionConfig
 
 
 def top_count(num_particles: int, fraction: float) -> int:
@@ -55,10 +55,16 @@ def adaptive_weights(states: torch.Tensor, confidences: torch.Tensor, fraction: 
     return a_hat / a_hat.sum()  # Eq. (5)
 
 
-def fixed_weights(mode: str) -> torch.Tensor:
-    """The non-adaptive rules: ``average`` (0.5, 0.5), ``gray`` (1, 0), ``gradient`` (0, 1)."""
-    table = {"average": (0.5, 0.5), Channel.GRAY: (1.0, 0.0), Channel.GRADIENT: (0.0, 1.0)}
-    return torch.tensor(table[mode], dtype=torch.float64)
+def fusion_weights(settings: FusionConfig, states: torch.Tensor, confidences: torch.Tensor) -> torch.Tensor:
+    """The ``(M,)`` float64 weights of ``settings.rule``: Eq. (1)-(5) (``adaptive``), 1/M each
+    (``average``), or ``settings.weights`` normalised to sum 1 (``fixed``)."""
+    if settings.rule == "adaptive":
+        return adaptive_weights(states, confidences, settings.top_fraction, settings.eps)
+    m = confidences.shape[0]
+    if settings.rule == "average":
+        return torch.full((m,), 1.0 / m, dtype=torch.float64)
+    w = torch.tensor(settings.weights, dtype=torch.float64)
+    return w / w.sum()
 
 
 def fuse(confidences: torch.Tensor, weights: torch.Tensor) -> torch.Tensor:

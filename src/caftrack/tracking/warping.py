@@ -23,16 +23,19 @@ from ..foundation.boxes import Box, center
 
 #: column of each parameter in a state row
 CX, CY, SCALE, ROTATION, ASPECT, SKEW = range(6)
+#: side of the patches the auto-encoders take (III.A: 32x32 = 1024 inputs); a state's scale is
+#: the box width over this
+PATCH_SIZE = 32
 
 
-def box_to_state(box: Box, patch: int = 32) -> torch.Tensor:
+def box_to_state(box: Box, patch: int = PATCH_SIZE) -> torch.Tensor:
     """0-based ``(x, y, w, h)`` box -> state ``(cx, cy, w/patch, 0, h/w, 0)`` (float64)."""
     _, _, w, h = (float(v) for v in box)
     cx, cy = center(box)  # OTB's centre rule, boxes.centers
     return torch.tensor([cx, cy, w / patch, 0.0, h / w, 0.0], dtype=torch.float64)
 
 
-def state_to_box(state: torch.Tensor, patch: int = 32) -> Box:
+def state_to_box(state: torch.Tensor, patch: int = PATCH_SIZE) -> Box:
     """State -> axis-aligned 0-based box (rotation and skew dropped, as DLT reports boxes)."""
     cx, cy, s, _, r, _ = (float(v) for v in state)
     w = s * patch
@@ -40,7 +43,7 @@ def state_to_box(state: torch.Tensor, patch: int = 32) -> Box:
     return (cx - (w - 1) / 2, cy - (h - 1) / 2, w, h)
 
 
-def states_to_boxes(states: torch.Tensor, patch: int = 32) -> torch.Tensor:
+def states_to_boxes(states: torch.Tensor, patch: int = PATCH_SIZE) -> torch.Tensor:
     """``(N, 6)`` states -> ``(N, 4)`` axis-aligned 0-based boxes, as :func:`state_to_box` (float64)."""
     s = states.to(torch.float64)
     w = s[:, SCALE] * patch
@@ -69,7 +72,7 @@ def _patch_grid(patch: int) -> torch.Tensor:
     return torch.stack([u, v, torch.ones_like(u)], -1).reshape(-1, 3).to(torch.float32)
 
 
-def warp_patches(gray: torch.Tensor, states: torch.Tensor, patch: int = 32) -> torch.Tensor:
+def warp_patches(gray: torch.Tensor, states: torch.Tensor, patch: int = PATCH_SIZE) -> torch.Tensor:
     """Sample the ``(N, patch, patch)`` patches of ``states`` from a float ``(H, W)`` gray frame.
 
     Bilinear interpolation, all particles in one ``grid_sample`` call. The matrices are

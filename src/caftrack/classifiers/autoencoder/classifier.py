@@ -1,34 +1,63 @@
-"""A CAF classifier: a trained encoder (1024-500-100) plus one sigmoid output unit (paper III.B).
+"""The paper's classifiers (III.B): a trained encoder (1024-500-100) plus one sigmoid output unit.
 
-Its output for a patch is the confidence that the patch is the target. It is fine-tuned on the
-first frame's positives and negatives and again online when the fused confidence falls below
-tau (III.C), by full-batch gradient descent on the DeepLearnToolbox squared-error loss that DLT
-uses, ``0.5 * sum((y_hat - y)^2) / m``, with an L2 penalty on the weights.
+There are two, one per channel of III.A: ``gray`` (the gray 32x32 patch) and ``gradient`` (its
+gradient magnitude). Each one's output for a particle's patch is the confidence that the patch
+is the target. It is fine-tuned on the first frame's positives and negatives and again online
+when the fused confidence falls below tau (III.C), by full-batch gradient descent on the
+DeepLearnToolbox squared-error loss that DLT uses, ``0.5 * sum((y_hat - y)^2) / m``, with an
+L2 penalty on the weights.
+
+:class:`EncoderClassifier` is the network; :class:`AutoencoderClassifier` is the
+:class:`~caftrack.classifiers.base.Classifier` of the fusion around it. The two classifiers of a
+tracker share, through the :class:`~caftrack.classifiers.base.FrameView`, the frame's gray image,
+the particles' patches and each update's negative samples (drawn once, with the tracker's
+generator), as the paper trains both on the same samples.
 """
 
 from __future__ import annotations
 
 import copy
 import math
+from typing import TYPE_CHECKING
 
+import numpy as np
 import torch
 from torch import nn
 
-from .network import DeepAutoEncoder
+from ...tracking.warping import box_to_state, warp_patches
+from ..base import Classifier, FrameView, LearnStep
+from .channels import Channel
+from .features import channel_features, to_gray
+from .network import LAYERS, DeepAutoEncoder
+from .samples import SamplePool, first_frame_positive_states, negative_states
 from .sgd import weight_decay_sgd
+from .weights import Autoencoders
+
+if TYPE_CHECKING:
+    from ...tracking.config import CAFConfig
+
+#: width of the encoder's code, the sigmoid unit's input (Fig. 2)
+CODE_WIDTH = LAYERS[len(LAYERS) // 2]
 
 
-class Classifier(nn.Module):
-    def __init__(self, autoencoder: DeepAutoEncoder, generator: torch.Generator | None = None):
+def head_init(generator: torch.Generator | None, width: int = CODE_WIDTH) -> torch.Tensor:
+    """The sigmoid unit's initial ``(1, width)`` weights: DeepLearnToolbox's U(-r, r), r = 4 sqrt(6 / (width + 1))."""
+    r = 4.0 * math.sqrt(6.0 / (width + 1))
+    return (torch.rand((1, width), generator=generator) * 2 - 1) * r
+
+
+class EncoderClassifier(nn.Module):
+    """``autoencoder``'s encoder (a copy) + one sigmoid unit with initial weights ``head`` (bias 0)."""
+
+    def __init__(self, autoencoder: DeepAutoEncoder, head: torch.Tensor | None = None,
+                 generator: torch.Generator | None = None):
         super().__init__()
         self.encoder = copy.deepcopy(autoencoder.encoder)
         last = self.encoder[-2]
         assert isinstance(last, nn.Linear)
-        width = last.out_features
-        self.head = nn.Linear(width, 1)
-        r = 4.0 * math.sqrt(6.0 / (width + 1))  # DeepLearnToolbox sigmoid initialisation
+        self.head = nn.Linear(last.out_features, 1)
         with torch.no_grad():
-            self.head.weight.copy_((torch.rand(self.head.weight.shape, generator=generator) * 2 - 1) * r)
+            self.head.weight.copy_(head if head is not None else head_init(generator, last.out_features))
             self.head.bias.zero_()
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
@@ -68,3 +97,79 @@ class Classifier(nn.Module):
                 loss.backward()
                 opt.step()
         return float(loss.detach())
+
+
+def _gray(view: FrameView) -> torch.Tensor:
+    """The frame's float32 gray image as a tensor (computed once per frame)."""
+    return view.memo("autoencoder.gray", lambda: torch.from_numpy(np.ascontiguousarray(to_gray(view.image))))
+
+
+def _particle_patches(view: FrameView, states: torch.Tensor) -> torch.Tensor:
+    """The 32x32 gray patches of the particles ``states`` (warped once per frame for both classifiers)."""
+    cached = view.memo("autoencoder.patches", lambda: [None, None])
+    if cached[0] is not states:
+        cached[0], cached[1] = states, warp_patches(_gray(view), states)
+    return cached[1]
+
+
+def _negatives(view: FrameView, state: torch.Tensor, count: int, generator: torch.Generator, s) -> torch.Tensor:
+    """``count`` negative patches around ``state`` (III.C), drawn once per frame for both classifiers."""
+    key = ("autoencoder.negatives", tuple(state.tolist()), count)
+    return view.memo(key, lambda: warp_patches(_gray(view), negative_states(
+        state, count, generator, s.negative_spread, s.negative_min_shift, s.negative_scale_std)))
+
+
+class AutoencoderClassifier(Classifier):
+    """The ``gray`` or ``gradient`` classifier of the paper (module docstring)."""
+
+    def __init__(self, name: str, config: CAFConfig, generator: torch.Generator, resources: Autoencoders | None = None):
+        super().__init__(name, config, generator, resources)
+        self.channel = Channel(name)
+        self.settings = config.autoencoder
+        # drawn now, in the order the classifiers are built, so that the generator's sequence
+        # does not depend on which classifiers run (caf-gray builds both, runs one)
+        self._head = head_init(generator)
+        self.net: EncoderClassifier | None = None
+        self.pool: SamplePool | None = None
+
+    @classmethod
+    def load(cls, config, names):
+        return Autoencoders(config.autoencoder.weights, tuple(names))
+
+    def _fine_tune(self, positives: torch.Tensor, negatives: torch.Tensor, iterations: int, lr: float) -> None:
+        assert self.net is not None
+        patches = torch.cat([positives, negatives])
+        labels = torch.cat([torch.ones(len(positives)), torch.zeros(len(negatives))])
+        self.net.fine_tune(channel_features(patches, self.channel), labels, iterations, lr, self.settings.weight_decay)
+
+    def start(self, view, box):
+        """III.B: the offline-trained encoder, fine-tuned on the first frame's samples."""
+        s = self.settings
+        state = box_to_state(box)
+        self.net = EncoderClassifier(self.resources.network(self.channel), self._head)
+        positives = view.memo(("autoencoder.first_positives", s.init_positives), lambda: warp_patches(
+            _gray(view), first_frame_positive_states(state, s.init_positives)))
+        negatives = _negatives(view, state, s.init_negatives, self.generator, s)
+        self._fine_tune(positives, negatives, s.init_iterations, s.init_learning_rate)
+        first = view.memo("autoencoder.first_patch", lambda: warp_patches(_gray(view), state[None])[0])
+        self.pool = SamplePool(first, s.num_positives, long_term=positives if s.keep_first_positives else None)
+
+    def score(self, view, states):
+        assert self.net is not None
+        feats = channel_features(_particle_patches(view, states), self.channel)
+        return self.net.confidence(feats, self.settings.precision)
+
+    def learn(self, view, estimate, step: LearnStep) -> bool:
+        """III.C: the estimate's patch joins the positives; below tau, fine-tune on them and new negatives."""
+        assert self.pool is not None
+        s = self.settings
+        if step.best is not None:
+            patch = _particle_patches(view, step.states)[step.best]
+        else:
+            patch = view.memo("autoencoder.estimate_patch", lambda: warp_patches(_gray(view), estimate[None])[0])
+        self.pool.add(patch.clone())  # a copy: a view would keep all N patches alive
+        if not step.fine_tune:
+            return False
+        negatives = _negatives(view, estimate, s.num_negatives, self.generator, s)
+        self._fine_tune(self.pool.positives(), negatives, s.iterations, s.learning_rate)
+        return True

@@ -91,6 +91,8 @@ def read_tensors(path: str | Path) -> dict:
     from safetensors.torch import load_file
 
     path = Path(path)
+    if path.is_dir():
+        raise WeightsError(f"weights file {path} is a folder, not a .safetensors file")
     if not path.is_file():
         raise WeightsError(f"weights file {path} does not exist")
     try:
@@ -108,8 +110,12 @@ def load_autoencoders(path: str | Path | None = None, channels: tuple[str, ...] 
 
     path = Path(path) if path is not None else shipped_weights_path()
     tensors = read_tensors(path)
+    held = sorted({k.split(".", 1)[0] for k in tensors})
     models = {}
     for channel in channels:
+        if not any(k.startswith(f"{channel}.") for k in tensors):
+            raise WeightsError(f"weights file {path} has no {channel} network (it holds: {', '.join(held) or 'none'}); "
+                               f"a tracker that runs the {channel} classifier needs one")
         model = DeepAutoEncoder()
         expected = model.state_dict()
         state = {}
@@ -128,3 +134,16 @@ def load_autoencoders(path: str | Path | None = None, channels: tuple[str, ...] 
         model.eval()
         models[channel] = model
     return models
+
+
+class Autoencoders:
+    """The networks of ``channels`` from the weights file ``path`` (None: the shipped weights),
+    read and checked once (:func:`load_autoencoders`); :meth:`network` gives one."""
+
+    def __init__(self, path: str | Path | None = None, channels: tuple[str, ...] = CHANNELS):
+        self.path = Path(path) if path is not None else shipped_weights_path()
+        self._models = load_autoencoders(self.path, tuple(channels))
+
+    def network(self, channel: str):
+        """The float32 :class:`~caftrack.classifiers.autoencoder.network.DeepAutoEncoder` of ``channel``."""
+        return self._models[channel]
