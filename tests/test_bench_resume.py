@@ -112,7 +112,8 @@ def test_other_settings_are_rerun(data, reference, tmp_path, monkeypatch):
 def test_fingerprint_holds_the_full_config_the_weights_and_the_sequence(data, tmp_path, monkeypatch):
     seq = load_otb_sequence(data, "SynA", attributes=None)
     caf = tracker_fingerprint("caf")
-    assert caf["config"]["particles"]["num_particles"] == 1000 and "seed" not in caf["config"] and "threads" not in caf["config"]
+    assert caf["config"]["particles"]["num_particles"] == 1000
+    assert "seed" not in caf["config"] and "threads" not in caf["config"]
     assert len(caf["weights_sha256"]) == 64
     assert tracker_fingerprint("opencv-kcf") == {"name": "opencv-kcf", "family": "opencv", "opencv": cv2.__version__}
     old = job_fingerprint(caf, sequence_fingerprint(seq), 0)

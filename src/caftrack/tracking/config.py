@@ -30,9 +30,9 @@ value and raises :class:`~caftrack.foundation.errors.ConfigError` with one line 
 field, and :meth:`CAFConfig.check` adds the rules that span sections.
 
 **Variants as data** change settings by dotted key: ``CAFConfig().replace(**{"particles.num_particles":
-600})`` (or ``particles__num_particles=600``), ``caf-plus[motion.velocity=0.0]`` in the registry. The keys of the flat config of
-caftrack 0.1 (``velocity``, ``dcf_padding``, ...) are refused with the new key in the message
-(:data:`RENAMED`).
+600})`` (or ``particles__num_particles=600``), ``caf-plus[motion.velocity=0.0]`` in the registry.
+The keys of the flat config of caftrack 0.1 (``velocity``, ``dcf_padding``, ...) are refused
+with the new key in the message (:data:`RENAMED`).
 
 **Classifiers** are named in :data:`CLASSIFIERS` (name -> the class implementing
 :class:`caftrack.classifiers.base.Classifier`, as ``"module:Class"``); :func:`register_classifier`
