@@ -50,6 +50,8 @@ toolkit kills still leaves its boxes.
 
 from __future__ import annotations
 
+import base64
+import binascii
 import math
 import os
 import re
@@ -57,7 +59,7 @@ import sys
 import threading
 import time
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -66,11 +68,26 @@ from ..io.track_log import WEIGHT_COLUMNS
 
 #: environment variable naming the tracker when none is given (``env_caftrack_tracker`` in trackers.ini)
 ENV_TRACKER = "CAFTRACK_TRACKER"
-#: the longest TraX line the guard accepts (a mask region of a large frame fits)
+#: the tracker served when neither ``--tracker`` nor :data:`ENV_TRACKER` names one: the recommended
+#: preset (the paper's ``caf`` is ``--tracker caf``)
+DEFAULT_TRACKER = "caf-plus"
+#: the image channels the server asks for (one image argument each in a ``frame`` line)
+CHANNELS = ("color",)
+#: the longest TraX line the guard accepts (a memory image of a large frame fits)
 MAX_LINE = 16 * 1024 * 1024
+#: the longest image path accepted (Linux's PATH_MAX: no file system opens a longer one)
+MAX_PATH = 4096
+#: how many characters of the client's text a reason quotes (then an ellipsis and the length)
+SHOWN = 200
+#: the longest ``trax.reason`` sent
+MAX_REASON = 1000
 
 _LINE = re.compile(r'@@TRAX:([A-Za-z]+)((?: +"(?:[^"\\]|\\.)*")*) *')
 _ARG = re.compile(r'"((?:[^"\\]|\\.)*)"')
+_KEY = re.compile(r"[A-Za-z0-9._]*")  # libtrax's property keys (an empty one too)
+_MAX_SCHEME = 16  # libtrax looks this far for a URI scheme's ':'
+_MEMORY_BYTES = {"rgb": 3, "gray8": 1, "gray16": 2}  # bytes per pixel of TraX memory images
+_RESET = b"@@TRAX:initialize"  # TraX 4: an initialize line without a region resets the objects
 
 
 class TraxRequestError(CaftrackError):
@@ -88,11 +105,55 @@ def _one_line(text: object) -> str:
 # ----------------------------------------------------------------------------- the guard
 
 
-def check_line(line: bytes) -> tuple[str, list[str]]:
-    """Parse one TraX line (without its newline): ``(command, arguments)``.
+class TraxLine(NamedTuple):
+    """One client line: its command, positional arguments and ``key=value`` properties
+    (both unescaped as libtrax reads them)."""
+
+    command: str
+    arguments: list[str]
+    properties: dict[str, str]
+
+
+def shown(text: str, limit: int = SHOWN) -> str:
+    """``text`` quoted for a reason: at most ``limit`` characters, then an ellipsis and its length."""
+    if len(text) <= limit:
+        return repr(text)
+    return f"{text[:limit]!r}... ({len(text)} characters)"
+
+
+def _split_argument(raw: str) -> tuple[str, str | None]:
+    """A quoted argument's text as libtrax reads it: ``(text, None)`` for a positional argument,
+    ``(key, value)`` for a property (an unescaped ``=`` after a valid key)."""
+    key: list[str] = []
+    value: list[str] | None = None
+    i = 0
+    while i < len(raw):
+        c = raw[i]
+        if c == "\\" and i + 1 < len(raw):
+            i += 1
+            c = "\n" if raw[i] == "n" else raw[i]
+        elif c == "=" and value is None:
+            k = "".join(key)
+            if not _KEY.fullmatch(k):
+                raise ValueError(f"argument {shown(raw)} has an '=' after {shown(k)}, which is not a property key "
+                                 "(letters, digits, '.', '_'): libtrax would drop the whole line")
+            value = []
+            i += 1
+            continue
+        (key if value is None else value).append(c)
+        i += 1
+    return ("".join(key), None) if value is None else ("".join(key), "".join(value))
+
+
+def check_line(line: bytes) -> TraxLine:
+    """Parse one TraX line (without its newline; a CR before it is dropped).
 
     Raises :class:`ValueError` with the reason when the line breaks the grammar
-    ``@@TRAX:<command> "<arg>" "<arg>" ...`` or names a command a client may not send.
+    ``@@TRAX:<command> "<arg>" "<key>=<value>" ...``, names a command a client may not send or
+    has the wrong number of arguments for it (TraX 4: ``initialize`` carries one region, or none
+    to reset the objects; ``frame`` one image per channel, here ``color``; ``quit`` none); a
+    region or image that is malformed raises :class:`ValueError` too, one caftrack does not serve
+    (a mask, a URL) :class:`TraxRequestError` (:func:`check_region`, :func:`check_image`).
     """
     try:
         text = line.decode("utf-8")
@@ -101,26 +162,139 @@ def check_line(line: bytes) -> tuple[str, list[str]]:
     text = text.rstrip("\r")
     m = _LINE.fullmatch(text)
     if m is None:
-        shown = text if len(text) <= 80 else text[:77] + "..."
-        raise ValueError(f"not a TraX message: {shown!r}")
+        raise ValueError(f"not a TraX message: {shown(text, 80)}")
     cmd = m.group(1)
-    args = _ARG.findall(m.group(2))
     if cmd not in ("initialize", "frame", "quit"):
-        raise ValueError(f"unknown TraX command {cmd!r} (a client sends initialize, frame or quit)")
-    if cmd == "initialize" and not args:
-        raise ValueError("TraX initialize without a region")
-    if cmd == "frame" and not args:
-        raise ValueError("TraX frame without an image")
-    return cmd, args
+        raise ValueError(f"unknown TraX command {shown(cmd, 40)} (a client sends initialize, frame or quit)")
+    args: list[str] = []
+    props: dict[str, str] = {}
+    for raw in _ARG.findall(m.group(2)):
+        key, value = _split_argument(raw)
+        if value is None:
+            args.append(key)
+        else:
+            props[key] = value
+    if cmd == "initialize":
+        if len(args) > 1:
+            raise ValueError(f"an initialize line with {len(args)} arguments: TraX 4 sends one region per line "
+                             "and the image in the frame line after it (is the client older than TraX 4?)")
+        if args:
+            check_region(args[0])
+    elif cmd == "frame":
+        if len(args) != len(CHANNELS):
+            raise ValueError(f"a frame line with {len(args)} images (caftrack asks for {len(CHANNELS)}: "
+                             f"{', '.join(CHANNELS)})")
+        for a in args:
+            check_image(a)
+    elif args:
+        raise ValueError(f"a quit line with {len(args)} arguments (it carries only properties)")
+    return TraxLine(cmd, args, props)
+
+
+def check_region(text: str) -> str:
+    """The kind of a TraX region (``"rectangle"``, ``"polygon"``) caftrack can track.
+
+    Raises :class:`TraxRequestError` for a mask or a special code, whose reason names the region,
+    and :class:`ValueError` for text that is no region (not 4 or an even number >= 6 numbers).
+    """
+    t = text.strip()
+    if t.startswith("m"):
+        raise TraxRequestError(f"mask region {shown(text)} is not served: caftrack takes rectangles "
+                               "(x,y,w,h) and polygons (their bounds)")
+    try:
+        values = [float(v) for v in t.split(",")]
+    except ValueError:
+        raise ValueError(f"region {shown(text)} is not a list of numbers (a rectangle is x,y,w,h)") from None
+    if not all(math.isfinite(v) for v in values):
+        raise TraxRequestError(f"region {shown(text)} has a NaN or infinite value")
+    if len(values) == 1:
+        raise TraxRequestError(f"region {shown(text)} is a special code, not a region to track")
+    if len(values) == 4:
+        return "rectangle"
+    if len(values) >= 6 and len(values) % 2 == 0:
+        return "polygon"
+    raise ValueError(f"region {shown(text)} has {len(values)} numbers (a rectangle has 4, a polygon an even "
+                     "number from 6)")
+
+
+def _uri_scheme(text: str) -> tuple[str | None, str]:
+    """libtrax's URI split: a scheme of lower-case letters, ``+``, ``.``, ``-`` (at most 16
+    characters) before a ``:``, else no scheme (a legacy bare path)."""
+    for i, c in enumerate(text[:_MAX_SCHEME]):
+        if c == ":":
+            return text[:i], text[i + 1:]
+        if not ("a" <= c <= "z" or c in "+.-"):
+            break
+    return None, text
+
+
+def _base64(data: str, what: str) -> bytes:
+    try:
+        return base64.b64decode(data, validate=True)
+    except (binascii.Error, ValueError) as exc:
+        raise ValueError(f"{what} is not base64 ({exc})") from None
+
+
+def check_image(text: str) -> str:
+    """The kind of a TraX image argument (``"path"``, ``"memory"``, ``"buffer"``), checked as
+    libtrax decodes it: ``file://PATH`` (or a bare path), ``image:W;H;FORMAT;BASE64`` (raw
+    pixels: ``rgb``, ``gray8``, ``gray16``) or ``data:MIME;BASE64`` (an encoded JPEG or PNG).
+
+    Raises :class:`ValueError` naming the problem for a malformed one, and
+    :class:`TraxRequestError` for one caftrack does not read (another URL scheme, another MIME
+    type, a path longer than a file system opens).
+    """
+    scheme, rest = _uri_scheme(text)
+    if scheme is None or scheme == "file":
+        path = text if scheme is None else (rest[2:] if rest.startswith("//") else rest)
+        if not path:
+            raise ValueError("an empty image path")
+        if len(path.encode("utf-8")) > MAX_PATH:
+            raise TraxRequestError(f"image path of {len(path.encode('utf-8'))} bytes, longer than the {MAX_PATH} "
+                                   f"a file system opens: {shown(path)}")
+        return "path"
+    if scheme == "image":
+        m = re.fullmatch(r"(\d+);(\d+);([^;]{0,32});(.*)", rest, re.S)
+        if m is None:
+            raise ValueError(f"memory image {shown(text)} is not image:WIDTH;HEIGHT;FORMAT;BASE64")
+        w, h, fmt = int(m.group(1)), int(m.group(2)), m.group(3).lower()
+        if fmt not in _MEMORY_BYTES:
+            raise ValueError(f"memory image format {shown(m.group(3), 40)} is not one of {', '.join(_MEMORY_BYTES)}")
+        if w < 1 or h < 1:
+            raise ValueError(f"memory image of {w}x{h} pixels")
+        want = w * h * _MEMORY_BYTES[fmt]
+        n = len(_base64(m.group(4), "memory image data"))
+        if n != want:
+            raise ValueError(f"memory image of {w}x{h} {fmt} pixels holds {n} bytes, {want} expected")
+        return "memory"
+    if scheme == "data":
+        mime, sep, data = rest.partition(";")
+        if not sep or len(mime) > 32:
+            raise ValueError(f"buffer image {shown(text)} is not data:MIME;BASE64")
+        if mime.lower() not in ("image/jpeg", "image/png"):
+            raise TraxRequestError(f"buffer image of type {shown(mime, 40)} (caftrack reads image/jpeg and image/png)")
+        if not _base64(data, "buffer image data"):
+            raise ValueError("an empty buffer image")
+        return "buffer"
+    raise TraxRequestError(f"image URL scheme {shown(scheme, 40)} is not served: caftrack reads file paths, "
+                           f"image: (memory) and data: (buffer) images, not {shown(text)}")
 
 
 class TraxGuard:
     """Reads the client's bytes from ``in_fd`` and passes libtrax only complete, well-formed
     requests through a pipe (:attr:`read_fd`, given to libtrax as ``TRAX_IN``).
 
-    On a malformed line, or when the client closes the connection inside a request, it sets
-    :attr:`reason` and closes the pipe at a request boundary, so libtrax's ``wait`` fails
-    instead of spinning. :attr:`eof` tells a clean close (the client went away between requests).
+    A request is a ``frame`` line, or the ``initialize`` lines of a TraX 4 initialization (an
+    empty one resets the objects, one per object with its region) with the ``frame`` line that
+    ends them; lines end in LF or CRLF (CR dropped). Every line is checked (:func:`check_line`).
+    An initialization that does not begin with the reset line after an earlier one (as a TraX 1-3
+    client or a hand-written session sends a second ``initialize``) gets it, so libtrax reads a
+    re-initialization, not a new object that a one-object server could not answer.
+
+    On a malformed or unserved line, or when the client closes the connection inside a request,
+    it sets :attr:`reason` and closes the pipe at a request boundary, so libtrax's ``wait`` fails
+    instead of spinning. :attr:`eof` tells a clean close (the client went away between requests);
+    :attr:`last_request` is the request forwarded last, for a reason when libtrax refuses it.
     """
 
     def __init__(self, in_fd: int = 0):
@@ -129,6 +303,8 @@ class TraxGuard:
         self.reason: str | None = None
         self.eof = False
         self.lines = 0
+        self.last_request = ""
+        self._initialized = False
         self._thread = threading.Thread(target=self._run, name="caftrack-trax-guard", daemon=True)
 
     def start(self) -> "TraxGuard":
@@ -136,15 +312,32 @@ class TraxGuard:
         return self
 
     def _forward(self, lines: list[bytes]) -> None:
+        self.last_request = " | ".join(shown(ln.decode("utf-8"), 120) for ln in lines)
         data = b"".join(line + b"\n" for line in lines)
         view = memoryview(data)
         while view:
             n = os.write(self._write_fd, view)
             view = view[n:]
 
+    def _request(self, pending: list[tuple[bytes, TraxLine]], frame: bytes) -> list[bytes]:
+        """The lines of one request to forward (``pending`` initialize lines, then ``frame``)."""
+        if not pending:
+            return [frame]
+        regions = [ln for ln, parsed in pending if parsed.arguments]
+        if not regions:
+            raise ValueError("an initialize request without a region")
+        if len(regions) > 1:
+            raise TraxRequestError(f"an initialize request with {len(regions)} regions (caftrack tracks one object)")
+        lines = [ln for ln, _ in pending]
+        if self._initialized and pending[0][1].arguments:
+            lines.insert(0, _RESET)
+        self._initialized = True
+        return lines + [frame]
+
     def _run(self) -> None:
-        buf = b""
-        pending: list[bytes] = []
+        buf = bytearray()
+        searched = 0
+        pending: list[tuple[bytes, TraxLine]] = []
         try:
             while True:
                 chunk = os.read(self.in_fd, 65536)
@@ -156,25 +349,33 @@ class TraxGuard:
                         self.eof = True
                     return
                 buf += chunk
-                while b"\n" in buf:
-                    line, buf = buf.split(b"\n", 1)
+                while True:
+                    end = buf.find(b"\n", searched)
+                    if end < 0:
+                        searched = len(buf)
+                        break
+                    line = bytes(buf[:end]).rstrip(b"\r")
+                    del buf[: end + 1]
+                    searched = 0
                     self.lines += 1
                     if not line.strip():
                         continue
                     try:
-                        cmd, _ = check_line(line)
+                        parsed = check_line(line)
+                        if parsed.command == "initialize":
+                            pending.append((line, parsed))
+                            continue
+                        if parsed.command == "quit" and pending:
+                            raise ValueError("quit inside an initialize request")
+                        self._forward(self._request(pending, line) if parsed.command == "frame" else [line])
+                    except TraxRequestError as exc:
+                        self.reason = f"bad request (line {self.lines}): {exc}"
+                        return
                     except ValueError as exc:
                         self.reason = f"malformed TraX message (line {self.lines}): {exc}"
                         return
-                    if cmd == "initialize":
-                        pending.append(line)
-                        continue
-                    if cmd == "quit" and pending:
-                        self.reason = f"malformed TraX message (line {self.lines}): quit inside an initialize request"
-                        return
-                    self._forward(pending + [line])
                     pending = []
-                    if cmd == "quit":
+                    if parsed.command == "quit":
                         return
                 if len(buf) > MAX_LINE:
                     self.reason = f"malformed TraX message: a line longer than {MAX_LINE} bytes"
@@ -253,7 +454,10 @@ def reply_properties(result) -> dict[str, Any]:
 
 
 class _FrameLog:
-    """``--log``: one CSV row per reply (the columns of :mod:`caftrack.io.track_log`), flushed."""
+    """``--log``: one CSV row per reply (the columns of :mod:`caftrack.io.track_log`), flushed,
+    appended to the file (the header only when it is new or empty), so that the processes of a
+    toolkit that restarts the tracker (``restart = true``, one process per sequence) add to one
+    log instead of each replacing the last one's rows."""
 
     def __init__(self, path: str | os.PathLike | None):
         self._fh = None
@@ -263,8 +467,9 @@ class _FrameLog:
 
         p = Path(path)
         p.parent.mkdir(parents=True, exist_ok=True)
-        self._fh = open(p, "w", newline="", encoding="utf-8")
-        self._fh.write(HEADER_LINE)
+        self._fh = open(p, "a", newline="", encoding="utf-8")
+        if self._fh.tell() == 0:
+            self._fh.write(HEADER_LINE)
         self._fh.flush()
 
     def write(self, frame: int, result, seconds: float) -> None:
@@ -295,13 +500,16 @@ def serve(
     """Serve ``tracker`` (a registry name or variant) over TraX until the client quits.
 
     Returns the exit status: 0 when the client quit, 1 when the connection was closed for an
-    error (the reason is logged on stderr and sent as ``trax.reason``). A bad tracker name or a
-    missing ``vot-trax`` raises :class:`CaftrackError` before the handshake.
+    error (the reason is logged on stderr and sent as ``trax.reason``). A bad tracker name, a
+    ``threads`` below 1 or a missing ``vot-trax`` raises :class:`CaftrackError` before the
+    handshake.
     """
     from ..interface import TrackResult
     from ..registry import make_tracker, parse
 
     spec = parse(tracker)  # an unknown name fails here, as one line, before any TraX traffic
+    if threads is not None and (isinstance(threads, bool) or not isinstance(threads, int) or threads < 1):
+        raise CaftrackError(f"threads must be a whole number >= 1 (or None for torch's default), got {threads!r}")
     try:
         import trax
     except ImportError as exc:
@@ -328,7 +536,7 @@ def serve(
     server = None
     try:
         server = trax.Server(
-            [trax.Region.RECTANGLE], [trax.Image.PATH, trax.Image.MEMORY, trax.Image.BUFFER], ["color"],
+            [trax.Region.RECTANGLE], [trax.Image.PATH, trax.Image.MEMORY, trax.Image.BUFFER], list(CHANNELS),
             tracker_name=spec.name, tracker_description=spec.entry.description, tracker_family="caftrack",
             metadata={"caftrack.tracker": spec.name, "caftrack.seed": str(seed)},
         )
@@ -345,6 +553,9 @@ def serve(
                     return _close(server, guard.reason)
                 if guard is not None and guard.eof:
                     return _close(server, "the client closed the connection without quit")
+                if guard is not None and guard.last_request:
+                    return _close(server, f"malformed TraX message: libtrax refused the request "
+                                          f"{guard.last_request} ({_one_line(exc)})")
                 return _close(server, f"malformed TraX message: {_one_line(exc)}")
             if req.type == trax.TraxStatus.QUIT:
                 _log(f"client quit after {n} frames")
@@ -367,8 +578,9 @@ def serve(
                 elif req.type == trax.TraxStatus.FRAME:
                     if not initialized:
                         raise TraxRequestError("a frame before initialize")
-                    if req.objects:
-                        raise TraxRequestError("new objects in a frame request (caftrack tracks one object)")
+                    if req.objects:  # only over a socket: the guard turns a second initialize into a reset
+                        raise TraxRequestError("new objects in a frame request (caftrack tracks one object; "
+                                               "a TraX 4 client re-initialises with an empty initialize line first)")
                     frame = request_frame(req.image)
                     t0 = time.perf_counter()
                     result = current.update(frame)
@@ -404,7 +616,11 @@ def _quit(server, reason: str | None) -> None:
 
 
 def _close(server, reason: str) -> int:
-    """Log ``reason``, quit the session with it as ``trax.reason``, return exit status 1."""
+    """Log ``reason`` (one line, at most :data:`MAX_REASON` characters), quit the session with it
+    as ``trax.reason``, return exit status 1."""
+    reason = _one_line(reason)
+    if len(reason) > MAX_REASON:
+        reason = reason[: MAX_REASON - 3] + "..."
     _log(f"closing the connection: {reason}")
     _quit(server, reason)
     return 1

@@ -6,6 +6,8 @@ A VOT sequence folder::
     DIR/sequence          channels.color=color/%08d.jpg, fps, name, width, height, length
     DIR/color/00000001.jpg ...     the frames (symbolic links to the originals by default)
     DIR/groundtruth.txt   one "x,y,w,h" rectangle per frame
+    DIR/NAME.value        optional per-frame values, one a line (``values=``; e.g. ``anchor``, the
+                          frames a multi-start experiment starts from: > 0 forward, < 0 backward)
 
 VOT rectangles put ``(0, 0)`` at the top-left corner of the image, which is caftrack's 0-based
 box (:mod:`caftrack.boxes`), so OTB's 1-based lines lose 1 on x and y, nothing else. A dataset
@@ -15,9 +17,10 @@ folder holds one such folder per sequence and a ``list.txt`` naming them.
 from __future__ import annotations
 
 import os
+import re
 import shutil
 from pathlib import Path
-from typing import Iterable
+from typing import Iterable, Mapping, Sequence
 
 import numpy as np
 
@@ -30,10 +33,19 @@ def _fmt(v: float) -> str:
     return "0" if s in ("-0", "") else s
 
 
-def write_vot_sequence(sequence, folder: str | os.PathLike, copy: bool = False) -> Path:
+def write_vot_sequence(sequence, folder: str | os.PathLike, copy: bool = False,
+                       values: Mapping[str, Sequence[float]] | None = None) -> Path:
     """Write ``sequence`` (a :class:`caftrack.bench.datasets.Sequence`) as a VOT sequence in
-    ``folder``; frames are symbolic links to the originals unless ``copy``. Returns ``folder``."""
+    ``folder``; frames are symbolic links to the originals unless ``copy``. ``values`` maps a
+    name to one number per frame, written as ``NAME.value`` (the toolkit's per-frame values:
+    ``anchor`` marks where a multi-start experiment starts). Returns ``folder``."""
     folder = Path(folder)
+    for key, vals in (values or {}).items():
+        if not re.fullmatch(r"[A-Za-z0-9_-]+", key):
+            raise DatasetError(f"sequence {sequence.name}: value name {key!r} is not a file name "
+                               "(letters, digits, _ -)")
+        if len(vals) != len(sequence):
+            raise DatasetError(f"sequence {sequence.name}: {len(vals)} {key} values for {len(sequence)} frames")
     color = folder / "color"
     if color.exists():
         shutil.rmtree(color)
@@ -61,6 +73,8 @@ def write_vot_sequence(sequence, folder: str | os.PathLike, copy: bool = False) 
     atomic_write_text(folder / "sequence", "".join(f"{k}={v}\n" for k, v in meta.items()))
     gt = np.asarray(sequence.ground_truth, dtype=float).reshape(-1, 4)
     atomic_write_text(folder / "groundtruth.txt", "".join(",".join(_fmt(v) for v in row) + "\n" for row in gt))
+    for key, vals in (values or {}).items():
+        atomic_write_text(folder / f"{key}.value", "".join(_fmt(v) + "\n" for v in vals))
     return folder
 
 
