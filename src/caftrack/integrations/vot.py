@@ -1,51 +1,59 @@
 """A TraX server: the VOT toolkit (``vot test``, ``vot evaluate``) drives any caftrack tracker.
 
-``caftrack vot --tracker NAME`` (or ``python -m caftrack.integrations.vot``, tracker from
+``caftrack vot [--tracker NAME]`` (or ``python -m caftrack.integrations.vot``, tracker from
 ``$CAFTRACK_TRACKER``) speaks the TraX protocol (``vot-trax``, libtrax 4) on its standard input
-and output, which is how the VOT toolkit runs ``trax`` and ``traxpython`` trackers. It serves one
-object per sequence, a **rectangle** region, **colour** images (sent as file paths, raw memory or
-encoded buffers). A ``trackers.ini`` entry::
-
-    [caf]
-    label = CAF
-    protocol = trax
-    command = /path/to/.venv/bin/caftrack vot --tracker caf
-
-or, with the ``traxpython`` protocol (the toolkit builds ``python -m caftrack.integrations.vot``)::
+and output, which is how the VOT toolkit runs ``trax`` and ``traxpython`` trackers. The tracker is
+:data:`DEFAULT_TRACKER` (``caf-plus``, the recommended preset) unless one is named. It serves one
+object per sequence, a **rectangle** region (a polygon is taken as its bounds), **colour** images
+(sent as file paths, raw memory or encoded buffers). A ``trackers.ini`` entry::
 
     [caf_plus]
     label = CAF+
+    protocol = trax
+    command = /path/to/.venv/bin/caftrack vot --tracker caf-plus
+
+or, with the ``traxpython`` protocol (the toolkit builds ``python -m caftrack.integrations.vot``)::
+
+    [caf]
+    label = CAF
     protocol = traxpython
     command = caftrack.integrations.vot
     python = /path/to/.venv/bin/python
-    env_caftrack_tracker = caf-plus
+    env_caftrack_tracker = caf
 
 Boxes: TraX rectangles are ``x, y, width, height`` with ``(0, 0)`` the top-left corner of the
 image, which is caftrack's 0-based box (:mod:`caftrack.boxes`): no conversion. Every
 ``initialize`` request builds a fresh tracker (:func:`caftrack.registry.make_tracker`, same seed),
-so a VOT re-initialisation never sees the previous state. Each reply carries the tracker's
-``confidence`` and, for CAF, its fusion weights as TraX properties.
+so a VOT re-initialisation never sees the previous state, on one connection as with the toolkit's
+``restart = true`` (a process per initialization). TraX 4 clients re-initialise with an empty
+``initialize`` line, then one per object, then the ``frame`` line. Each reply carries the
+tracker's ``confidence`` and, for CAF, its fusion weights as TraX properties.
 
 Errors close the connection, never hang:
 
 * a **tracker error** (an unreadable image, a box outside the frame, an exception in
   ``init``/``update``) and a **bad request** (a frame before ``initialize``, several objects, a
-  mask region) are logged on stderr and the server quits with ``trax.reason`` set to the same
-  one line, exit status 1;
+  mask, a special code or a NaN region, an image URL scheme other than ``file``, ``image`` and
+  ``data``, a path longer than :data:`MAX_PATH`) are logged on stderr and the server quits with
+  ``trax.reason`` set to the same one line (at most :data:`MAX_REASON` characters, quoting at most
+  :data:`SHOWN` of the client's), exit status 1;
 * a **malformed TraX message**: libtrax itself waits for the rest of a truncated ``initialize``
-  message and, at end of input, spins for ever, so the server does not let libtrax read the
-  client directly. A guard thread reads the client's bytes, checks each line against the TraX
-  grammar (``@@TRAX:initialize|frame|quit`` followed by quoted arguments) and hands libtrax only
-  complete requests (an ``initialize`` line is held back until its ``frame`` line has arrived).
-  A line that breaks the grammar, or a connection closed in the middle of a request, ends the
+  message and, at end of input, spins for ever; it reads ``abc`` or ``nan,...`` as a special
+  region, a mask as a wrong rectangle and fails on most other faults with the reason
+  ``Unknown``. So the server does not let libtrax read the client directly. A guard thread reads
+  the client's bytes, checks each line as libtrax reads it (:func:`check_line`: the grammar
+  ``@@TRAX:initialize|frame|quit`` with quoted arguments and ``key=value`` properties, the number
+  of arguments, each region and image) and hands libtrax only complete requests (``initialize``
+  lines are held back until their ``frame`` line has arrived; a CR before the LF is dropped). A
+  line that breaks the grammar, or a connection closed in the middle of a request, ends the
   input libtrax reads at a request boundary, where libtrax fails cleanly; the server then quits
   with the guard's reason (exit status 1). The guard covers the pipe transport the toolkit uses
   by default; with ``TRAX_SOCKET`` (``socket = true`` in ``trackers.ini``) libtrax reads the
   socket itself.
 
 ``--log FILE`` appends one CSV row per reply in the columns of :mod:`caftrack.io.track_log`
-(``frame`` counts replies since the connection opened), flushed as it goes, so that a run the
-toolkit kills still leaves its boxes.
+(``frame`` counts replies since the process started; the header is written when the file is new),
+flushed as it goes, so that a run the toolkit kills still leaves its boxes.
 """
 
 from __future__ import annotations
@@ -303,7 +311,7 @@ class TraxGuard:
         self.reason: str | None = None
         self.eof = False
         self.lines = 0
-        self.last_request = ""
+        self._last: list[bytes] = []
         self._initialized = False
         self._thread = threading.Thread(target=self._run, name="caftrack-trax-guard", daemon=True)
 
@@ -311,8 +319,13 @@ class TraxGuard:
         self._thread.start()
         return self
 
+    @property
+    def last_request(self) -> str:
+        """The request forwarded last, its lines quoted (each cut to 120 characters)."""
+        return " | ".join(shown(ln.decode("utf-8", "replace"), 120) for ln in self._last)
+
     def _forward(self, lines: list[bytes]) -> None:
-        self.last_request = " | ".join(shown(ln.decode("utf-8"), 120) for ln in lines)
+        self._last = lines
         data = b"".join(line + b"\n" for line in lines)
         view = memoryview(data)
         while view:
