@@ -14,7 +14,7 @@ in brackets, the way pytracking's parameter files and run ids make variants with
 :func:`parse` turns a name into a :class:`TrackerSpec` whose :attr:`~TrackerSpec.name` is
 canonical (overrides sorted, values normalised), so that ``bench`` resumes the same folder
 whatever order the overrides were typed in, and results folders are named after the variant.
-The benchmark only ever uses the :class:`~caftrack.interface.Tracker` interface of what
+The benchmark only ever uses the :class:`~caftrack.foundation.interface.Tracker` interface of what
 :func:`make_tracker` returns.
 
 ``threads`` sets torch's intra-op threads for CAF (``CAFConfig.threads``; the runner passes 1
@@ -83,7 +83,7 @@ class TrackerSpec:
         return f"{self.base}[{','.join(f'{k}={_format(v)}' for k, v in self.overrides)}]"
 
     def config(self, seed: int = 0, threads: int | None = None):
-        """The :class:`~caftrack.config.CAFConfig` of a CAF spec (validated)."""
+        """The :class:`~caftrack.tracking.config.CAFConfig` of a CAF spec (validated)."""
         from .tracking.config import CAFConfig
 
         if self.family != "caf":
@@ -143,7 +143,7 @@ def split_top_level(text: str, sep: str = ",") -> list[str]:
 
 def parse(name: str) -> TrackerSpec:
     """``"caf-plus[velocity=0]"`` -> :class:`TrackerSpec`; unknown names or parameters raise
-    :class:`~caftrack.errors.ConfigError` naming them."""
+    :class:`~caftrack.foundation.errors.ConfigError` naming them."""
     text = str(name).strip()
     base, overrides = text, {}
     if "[" in text:

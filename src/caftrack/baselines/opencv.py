@@ -1,4 +1,4 @@
-"""OpenCV trackers behind the caftrack :class:`~caftrack.interface.Tracker` interface.
+"""OpenCV trackers behind the caftrack :class:`~caftrack.foundation.interface.Tracker` interface.
 
 These are the baselines for the comparison of the paper's Tables 1-2 / Figs. 4-5 that OpenCV
 ships: TLD (Kalal et al.), MIL (Babenko et al.) and OAB (online AdaBoost, Grabner et al.;

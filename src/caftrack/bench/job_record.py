@@ -9,7 +9,7 @@ A job (tracker x sequence x seed) is **done** only when all of these hold:
   and the SHA-256 of each of those files as they are now.
 
 The fingerprint says what made the results: the package version; the tracker's canonical name
-and, for CAF, its full :class:`~caftrack.config.CAFConfig` (seed and thread count aside) and
+and, for CAF, its full :class:`~caftrack.tracking.config.CAFConfig` (seed and thread count aside) and
 the SHA-256 of its weights file, or for OpenCV trackers the OpenCV version; the seed; and the
 sequence: name, number of frames, first and last image, a digest of the image names and sizes
 and one of the ground truth. Anything else is rerun, and :func:`job_state` says why.
@@ -38,7 +38,7 @@ NOT_RUN = "not run yet"
 
 
 def file_sha256(path: str | os.PathLike) -> str | None:
-    """SHA-256 of a file's bytes (:func:`~caftrack.training_data.source_digest`), ``None`` if it
+    """SHA-256 of a file's bytes (:func:`~caftrack.training.data.source_digest`), ``None`` if it
     cannot be read."""
     try:
         return source_digest(Path(path))

@@ -20,7 +20,7 @@ Layout::
     RUNS/<tracker>/seed-<k>/<Seq>.*      the same files for seed k >= 1
 
 So ``RUNS/<tracker>`` is an ordinary OTB results folder (what ``caftrack score`` and published
-results use) for seed 0. Temporary files are ``.<Seq>.*`` (:mod:`caftrack.atomic`), which
+results use) for seed 0. Temporary files are ``.<Seq>.*`` (:mod:`caftrack.foundation.atomic`), which
 :meth:`JobFiles.remove_leftovers` clears before a job reruns.
 """
 

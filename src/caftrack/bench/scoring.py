@@ -4,7 +4,7 @@ The rules (``calcSeqErrRobust.m``, ``calcRectInt.m``, ``genPerfMat.m``):
 
 1. result rows with a NaN, ``w <= 0`` or ``h <= 0`` take the previous frame's (already repaired)
    box, from frame 2 on; then frame 1 of the result is set to the ground truth;
-2. overlap = inclusive-pixel IoU (:func:`caftrack.boxes.iou_many`); centre = ``x + (w-1)/2``,
+2. overlap = inclusive-pixel IoU (:func:`caftrack.foundation.boxes.iou_many`); centre = ``x + (w-1)/2``,
    error = Euclidean centre distance;
 3. ground-truth rows with any value <= 0 (in the 1-based file) are invalid: IoU -1 and error
    -1, and they stay in the denominator. (So an invalid frame never counts for success but,
@@ -44,7 +44,7 @@ class Metric(str, Enum):
 
     @classmethod
     def of(cls, value: "str | Metric") -> "Metric":
-        """``value`` as a :class:`Metric`; anything else raises :class:`~caftrack.errors.CaftrackError`."""
+        """``value`` as a :class:`Metric`; anything else raises :class:`~caftrack.foundation.errors.CaftrackError`."""
         try:
             return cls(value)
         except ValueError:

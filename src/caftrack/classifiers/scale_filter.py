@@ -4,7 +4,7 @@ Around the target centre, ``n`` patches of the target size times ``step ** k``
 (``k = -(n-1)/2 .. (n-1)/2``) are resampled to one small model size (at most ``max_area``
 pixels), described by fHOG and stacked as the columns of a ``(D, n)`` matrix, weighted by a Hann
 window over the scales. A one-dimensional correlation filter over the scale axis (the same
-ridge regression as :mod:`caftrack.correlation_filter`, per feature row) is trained with a
+ridge regression as :mod:`caftrack.classifiers.correlation_filter`, per feature row) is trained with a
 Gaussian of std ``sigma_factor * sqrt(n)`` over the scales as desired output; the scale whose
 response is largest is the target's scale change since the last frame.
 """

@@ -9,7 +9,7 @@ it replaces the target, and it is removed if anything fails (the target is then 
 logs): lines go to ``.<name>.partial`` next to the target, flushed after each write, so that a
 killed run leaves what it had written there; :meth:`PartialFile.commit` moves it onto the target.
 Opening one is also the check that the target can be written: it fails at once, before any
-work, with an :class:`~caftrack.errors.OutputError` naming the path.
+work, with an :class:`~caftrack.foundation.errors.OutputError` naming the path.
 """
 
 from __future__ import annotations

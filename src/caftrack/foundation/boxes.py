@@ -27,7 +27,7 @@ def as_box(values: Iterable[float]) -> Box:
     """
     if isinstance(values, (str, bytes)):
         raise BoxError(f"a box is 4 numbers x,y,w,h, got the string {values!r} "
-                       "(parse text with caftrack.boxes.parse_box)")
+                       "(parse text with caftrack.foundation.boxes.parse_box)")
     try:
         vals = [float(v) for v in values]
     except (TypeError, ValueError):

@@ -2,7 +2,7 @@
 and training images, and which files count as images.
 
 This module sits below the tracker core, ``io`` and ``bench`` (it imports only
-:mod:`caftrack.errors`), so that the training code and the frame sources share it.
+:mod:`caftrack.foundation.errors`), so that the training code and the frame sources share it.
 
 OpenCV decodes a truncated JPEG without an error: libjpeg prints "Premature end of JPEG file"
 on stderr and fills the missing rows with gray, and a cut PNG can decode the same way. So
@@ -15,7 +15,7 @@ before decoding, :func:`check_image_bytes` checks the file's structure:
 * a BMP must be as long as its header's file size (and hold the pixel offset it names).
 
 Then ``cv2.imdecode`` decodes the bytes; anything it cannot decode is refused too. Every
-refusal is a :class:`~caftrack.errors.FrameError` whose message names the file and the
+refusal is a :class:`~caftrack.foundation.errors.FrameError` whose message names the file and the
 problem.
 """
 

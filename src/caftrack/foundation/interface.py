@@ -4,7 +4,7 @@ Modelled on OpenCV's ``init(frame, box)`` / ``update(frame)`` and got10k's ``tra
 
 * frames are ``numpy`` arrays, ``uint8``, either gray ``(H, W)`` or colour ``(H, W, 3)`` in
   **BGR** order (what OpenCV reads; convert RGB with ``frame[..., ::-1]``);
-* boxes are 0-based float ``(x, y, w, h)`` (see :mod:`caftrack.boxes`).
+* boxes are 0-based float ``(x, y, w, h)`` (see :mod:`caftrack.foundation.boxes`).
 
 The benchmark toolkit only ever talks to trackers through this interface.
 """

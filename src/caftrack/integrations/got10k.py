@@ -59,7 +59,7 @@ class Got10kTracker(_Base):
 
     ``seed`` and ``threads`` go to :func:`~caftrack.registry.make_tracker`; a fresh tracker is
     made on every ``init`` (got10k calls it once per sequence). ``last_result`` keeps the last
-    :class:`~caftrack.interface.TrackResult` (confidence, CAF fusion weights).
+    :class:`~caftrack.foundation.interface.TrackResult` (confidence, CAF fusion weights).
     """
 
     def __init__(self, name: str, seed: int = 0, threads: int | None = None, label: str | None = None):

@@ -22,7 +22,7 @@ or, with the ``traxpython`` protocol (the toolkit builds ``python -m caftrack.in
     env_caftrack_tracker = caf
 
 Boxes: TraX rectangles are ``x, y, width, height`` with ``(0, 0)`` the top-left corner of the
-image, which is caftrack's 0-based box (:mod:`caftrack.boxes`): no conversion. Every
+image, which is caftrack's 0-based box (:mod:`caftrack.foundation.boxes`): no conversion. Every
 ``initialize`` request builds a fresh tracker (:func:`caftrack.registry.make_tracker`, same seed),
 so a VOT re-initialisation never sees the previous state, on one connection as with the toolkit's
 ``restart = true`` (a process per initialization). TraX 4 clients re-initialise with an empty

@@ -10,7 +10,7 @@ A VOT sequence folder::
                           frames a multi-start experiment starts from: > 0 forward, < 0 backward)
 
 VOT rectangles put ``(0, 0)`` at the top-left corner of the image, which is caftrack's 0-based
-box (:mod:`caftrack.boxes`), so OTB's 1-based lines lose 1 on x and y, nothing else. A dataset
+box (:mod:`caftrack.foundation.boxes`), so OTB's 1-based lines lose 1 on x and y, nothing else. A dataset
 folder holds one such folder per sequence and a ``list.txt`` naming them.
 """
 

@@ -1,9 +1,9 @@
 """Frame sources: image folders, OTB sequence folders and video files.
 
 Every frame is a ``numpy`` ``uint8`` array, gray ``(H, W)`` or colour ``(H, W, 3)`` in **BGR**
-order (what OpenCV reads), exactly what :class:`caftrack.interface.Tracker` takes. Boxes are the
-library's 0-based float ``(x, y, w, h)`` (:mod:`caftrack.boxes`); OTB ground-truth files are
-1-based and are converted with :func:`caftrack.boxes.from_otb` when read.
+order (what OpenCV reads), exactly what :class:`caftrack.foundation.interface.Tracker` takes. Boxes are the
+library's 0-based float ``(x, y, w, h)`` (:mod:`caftrack.foundation.boxes`); OTB ground-truth files are
+1-based and are converted with :func:`caftrack.foundation.boxes.from_otb` when read.
 
 Frame *numbers* in messages are 1-based (frame 1 = the first frame, like OTB's ``0001.jpg``) and
 are followed by the 0-based *index*, e.g. ``frame 5 (index 4, img/0005.jpg)``.
@@ -46,7 +46,7 @@ def read_image(path: str | Path) -> np.ndarray:
     """Read one image as stored: ``uint8`` gray ``(H, W)`` or BGR ``(H, W, 3)``.
 
     An alpha channel is dropped (BGRA -> BGR) and 16-bit images are scaled to 8 bits.
-    A missing, empty, truncated (:func:`caftrack.images.check_image_bytes`) or undecodable
+    A missing, empty, truncated (:func:`caftrack.foundation.images.check_image_bytes`) or undecodable
     file raises :class:`FrameError` naming the file.
     """
     p = Path(path)
@@ -261,7 +261,7 @@ def open_source(source: str | Path) -> FrameSource:
     A missing path, a folder without images or a video that cannot be opened raises
     :class:`FrameError`; a malformed ground-truth line raises :class:`AnnotationError`; an OTB
     target whose images or ground-truth length do not fit the benchmark's frame range raises
-    :class:`~caftrack.errors.DatasetError`.
+    :class:`~caftrack.foundation.errors.DatasetError`.
     Frames are read lazily while iterating.
     """
     p = Path(source)

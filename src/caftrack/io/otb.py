@@ -24,8 +24,8 @@ out, and every quirk a reader has to know (the data README lists them):
 :func:`load_target` puts these together: the OPE frames and 0-based ground truth of one target
 under a sequences root. The frame sources (:func:`caftrack.io.frames.open_source`), the
 benchmark's sequences (:mod:`caftrack.bench.datasets`), the scorer, the report and the command
-line all read OTB through this module. It imports only :mod:`caftrack.images`,
-:mod:`caftrack.io.results` and :mod:`caftrack.errors`.
+line all read OTB through this module. It imports only :mod:`caftrack.foundation.images`,
+:mod:`caftrack.io.results` and :mod:`caftrack.foundation.errors`.
 """
 
 from __future__ import annotations
@@ -266,7 +266,7 @@ def frame_range(name: str, first_image: int = 1, n_boxes: int = 0) -> tuple[int,
 def ope_ground_truth(name: str, gt: np.ndarray, path: str | os.PathLike, first_image: int = 1) -> np.ndarray:
     """The rows of ``gt`` (target ``name``'s full ground truth, read from ``path``) that belong to
     the OPE frames (Tiger1: from line 6). A row count that does not fit the benchmark's frame
-    range raises :class:`~caftrack.errors.FrameRangeError` naming the file."""
+    range raises :class:`~caftrack.foundation.errors.FrameRangeError` naming the file."""
     start, end, ope = frame_range(name, first_image, len(gt))
     n_expected = end - start + 1
     if len(gt) != n_expected:
@@ -316,7 +316,7 @@ def load_target(
     the folder's file, else ``annotations/<name>.txt`` (``annotations`` given, else
     :func:`annotation_folders` of ``root``). Frame range per :func:`frame_range`. Missing images
     or ground truth raise :class:`DatasetError`, a ground truth that does not fit the frame range
-    :class:`~caftrack.errors.FrameRangeError`, a malformed line :class:`AnnotationError`.
+    :class:`~caftrack.foundation.errors.FrameRangeError`, a malformed line :class:`AnnotationError`.
     """
     root = Path(root)
     folder, gt_name = target_folder(name, root)

@@ -2,8 +2,8 @@
 
 OTB files hold one ``x,y,w,h`` line per frame, 1-based pixels; the official toolkit reads them
 with ``dlmread``, so commas, tabs and spaces all occur as delimiters (and Windows line ends).
-Inside caftrack boxes are 0-based (:mod:`caftrack.boxes`); these functions convert at the
-boundary with :func:`~caftrack.boxes.from_otb` / :func:`~caftrack.boxes.to_otb`.
+Inside caftrack boxes are 0-based (:mod:`caftrack.foundation.boxes`); these functions convert at the
+boundary with :func:`~caftrack.foundation.boxes.from_otb` / :func:`~caftrack.foundation.boxes.to_otb`.
 """
 
 from __future__ import annotations

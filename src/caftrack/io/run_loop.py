@@ -1,7 +1,7 @@
 """The one tracking loop, behind ``caftrack track``, every ``caftrack bench`` job
 (:func:`caftrack.bench.runner.run_job`) and ``examples/demo.py``.
 
-:func:`run_tracker` drives any :class:`caftrack.interface.Tracker` over any
+:func:`run_tracker` drives any :class:`caftrack.foundation.interface.Tracker` over any
 :class:`~caftrack.io.frames.FrameSource` (an image folder, a video, a benchmark
 :class:`~caftrack.bench.datasets.Sequence`) and writes, as asked: the OTB results file (1-based,
 as :mod:`caftrack.io.results` formats it), the per-frame CSV log (0-based,
@@ -9,10 +9,10 @@ as :mod:`caftrack.io.results` formats it), the per-frame CSV log (0-based,
 ``uint8`` gray or **BGR**; boxes are 0-based ``(x, y, w, h)``.
 
 Every output path is checked (opened) before the first frame: an unwritable one fails at once.
-Boxes and log rows are written frame by frame (:class:`~caftrack.atomic.PartialFile`:
+Boxes and log rows are written frame by frame (:class:`~caftrack.foundation.atomic.PartialFile`:
 ``.<name>.partial`` beside the target, flushed) and moved onto the targets when the run ends.
 Errors before the first frame is tracked (empty source, bad box, wrong weights) are raised at
-once and nothing is written. A :class:`~caftrack.errors.CaftrackError` in the middle (a corrupt
+once and nothing is written. A :class:`~caftrack.foundation.errors.CaftrackError` in the middle (a corrupt
 or truncated image, a frame of another size) stops the run cleanly: everything tracked so far is
 written and the video closed, and the error is returned in :attr:`RunResult.error` for the
 caller to report.
@@ -78,7 +78,7 @@ class RunResult:
 
     def ious(self) -> np.ndarray | None:
         """Per-frame IoU with the ground truth (OTB inclusive-pixel rule), ``nan`` where the
-        ground-truth row is invalid (:func:`caftrack.boxes.valid_ground_truth`, the scorer's rule:
+        ground-truth row is invalid (:func:`caftrack.foundation.boxes.valid_ground_truth`, the scorer's rule:
         any value of the 1-based row <= 0 or NaN); ``None`` without ground truth."""
         if self.ground_truth is None:
             return None
@@ -138,7 +138,7 @@ def run_tracker(
 
     Every output given a path is opened before the first frame is read (the results file and
     the log) or tracked (the video), so an unwritable path fails at once with an
-    :class:`~caftrack.errors.OutputError` and nothing is tracked. Boxes and log rows are written
+    :class:`~caftrack.foundation.errors.OutputError` and nothing is tracked. Boxes and log rows are written
     as the run goes into ``.<name>.partial`` beside each target (flushed every frame: a killed
     run leaves them there) and moved onto the target when the run ends, also after a mid-run
     error or an unexpected exception (which is re-raised); if nothing was tracked they are

@@ -123,10 +123,10 @@ def load_gray_images(source: str | Path, prefix: str | None = None) -> np.ndarra
 
     ``prefix`` keeps only zip members / relative paths starting with it (e.g. ``"train/"`` for
     CIFAR-10's training split). Images are sorted by name, so the order is reproducible. Every
-    image goes through the readers' one check (:mod:`caftrack.images`: an empty or truncated
+    image goes through the readers' one check (:mod:`caftrack.foundation.images`: an empty or truncated
     file is refused); a damaged zip member, a ``.npy`` of the wrong dtype, range or shape or
     with NaN, and a collection whose images are all one flat gray level raise
-    :class:`~caftrack.errors.TrainingError` naming the problem.
+    :class:`~caftrack.foundation.errors.TrainingError` naming the problem.
     """
     path = Path(source)
     if not path.exists():

@@ -15,7 +15,7 @@ derives from ``seed``; each epoch's batch order is drawn from ``seed`` and the e
 resuming from a checkpoint gives the same weights as an uninterrupted run. Float sums depend on
 the number of threads, so each channel trains with ``TrainConfig.threads`` (default 1) whatever
 the process was set to; sequential and ``--parallel`` runs, and interrupted and uninterrupted
-ones, give the same weights file byte for byte (:func:`caftrack.weights.save_tensors`).
+ones, give the same weights file byte for byte (:func:`caftrack.classifiers.autoencoder.weights.save_tensors`).
 """
 
 from __future__ import annotations

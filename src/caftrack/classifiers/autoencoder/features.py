@@ -3,7 +3,7 @@
 The paper pre-processes every training image in two ways: (1) gray-scale, vectorised and
 normalised; (2) the gradient magnitude of the gray image, vectorised and normalised. The same
 function, :func:`patch_features`, serves offline training (:mod:`caftrack.training`) and online
-tracking (:mod:`caftrack.tracker`), so a patch is pre-processed identically in both.
+tracking (:mod:`caftrack.tracking.tracker`), so a patch is pre-processed identically in both.
 
 Gaps the paper leaves, filled here (docs/deviations.md):
 

@@ -1,7 +1,7 @@
 """The deep auto-encoder 1024-500-100-500-1024 (paper Section III.A, Fig. 2).
 
 Sigmoid units throughout, as in the DeepLearnToolbox that DLT and CAF build on; the encoder
-(1024-500-100) becomes the body of a classifier (:mod:`caftrack.classifier`).
+(1024-500-100) becomes the body of a classifier (:mod:`caftrack.classifiers.autoencoder.classifier`).
 """
 
 from __future__ import annotations

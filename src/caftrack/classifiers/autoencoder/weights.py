@@ -2,7 +2,7 @@
 
 One file holds both networks of III.A under the prefixes ``gray.`` and ``gradient.``
 (e.g. ``gray.encoder.0.weight``). :func:`load_autoencoders` checks every tensor's name and
-shape and raises :class:`~caftrack.errors.WeightsError` with one line naming the problem.
+shape and raises :class:`~caftrack.foundation.errors.WeightsError` with one line naming the problem.
 The default weights ship inside the package (``caftrack/data/weights``) with a JSON model
 card saying exactly how they were made.
 
