@@ -42,9 +42,6 @@ from caftrack.bench.datasets import load_folder_sequence, load_otb_sequence  # n
 from caftrack.foundation.boxes import iou_many  # noqa: E402
 from caftrack.registry import make_tracker, split_top_level  # noqa: E402
 
-#: stage names in the order they happen; a tracker reports the ones it has in info["timings"]
-STAGES = ("detect", "warp", "features", "forward", "cues", "fusion", "update", "total")
-
 
 def find_sequence(name: str):
     shared = Path(os.environ.get("CAFTRACK_SHARED", ROOT.parent / "shared")) / "data" / "otb" / "sequences"
@@ -89,9 +86,10 @@ def per_stage(args, seq, frames) -> None:
     print(f"# init: {init_s * 1e3:.0f} ms")
     print(f"{'stage':<10}{'median ms':>11}{'p90 ms':>9}{'IQR ms':>9}{'mean ms':>9}")
     have = bool(stages and stages[0])
-    names = [s for s in STAGES if have and s in stages[0]] or ["total"]
+    # the stages in the order the tracker reports them (CAF: look, propagate, score_<classifier>, fusion, learn)
+    names = list(dict.fromkeys(k for row in stages for k in row)) if have else ["total"]
     for name in names:
-        col = np.asarray([row[name] for row in stages]) if have else seconds * 1e3
+        col = np.asarray([row.get(name, 0.0) for row in stages]) if have else seconds * 1e3
         q1, q3 = np.percentile(col, [25, 75])
         print(f"{name:<10}{np.median(col):>11.2f}{np.percentile(col, 90):>9.2f}{q3 - q1:>9.2f}{col.mean():>9.2f}")
     ms = seconds * 1e3

@@ -102,10 +102,11 @@ def test_damaged_files_are_rerun_and_the_manifest_says_why(data, reference, tmp_
 def test_other_settings_are_rerun(data, reference, tmp_path, monkeypatch):
     runs = tmp_path / "runs"
     shutil.copytree(reference, runs)
+    version = caftrack.__version__
     monkeypatch.setattr(caftrack, "__version__", "9.9")
     assert bench(data, runs, "--seeds", "2") == 0
     why = last_invocation(runs)["reruns"]
-    assert len(why) == 12 and set(why.values()) == {"settings changed (caftrack: 0.1.0 -> 9.9)"}
+    assert len(why) == 12 and set(why.values()) == {f"settings changed (caftrack: {version} -> 9.9)"}
     assert boxes_files(runs) == boxes_files(reference)
 
 
