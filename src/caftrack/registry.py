@@ -10,6 +10,8 @@ in brackets, the way pytracking's parameter files and run ids make variants with
     caf-plus[velocity=0,seed_fraction=0.2]
     caf[num_particles=600]           any CAFConfig field, values as Python literals
     opencv-csrt, opencv-kcf, ...     the OpenCV baselines (caftrack.baselines.opencv)
+    opencv-nano                      OpenCV's NanoTrack v2 (cv2.TrackerNano, the shipped ONNX files)
+    nanotrack                        the same tracker run by caftrack (caftrack.baselines.nanotrack)
 
 :func:`parse` turns a name into a :class:`TrackerSpec` whose :attr:`~TrackerSpec.name` is
 canonical (overrides sorted, values normalised), so that ``bench`` resumes the same folder
@@ -18,7 +20,8 @@ The benchmark only ever uses the :class:`~caftrack.interface.Tracker` interface 
 :func:`make_tracker` returns.
 
 ``threads`` sets torch's intra-op threads for CAF (``CAFConfig.threads``; the runner passes 1
-when several jobs run in parallel, to avoid oversubscription); OpenCV trackers ignore it.
+when several jobs run in parallel, to avoid oversubscription) and onnxruntime's for ``nanotrack``
+(default 1); OpenCV trackers ignore it (they run on OpenCV's threads, ``cv2.setNumThreads``).
 """
 
 from __future__ import annotations
@@ -31,7 +34,7 @@ from .errors import CaftrackError, ConfigError
 from .interface import Tracker
 
 Factory = Callable[..., Tracker]
-Family = Literal["caf", "opencv"]
+Family = Literal["caf", "opencv", "nanotrack"]
 
 
 @dataclass(frozen=True)
@@ -46,7 +49,7 @@ class Entry:
     description: str = ""
 
 
-_OPENCV_KINDS = ("tld", "mil", "boosting", "kcf", "csk", "mosse", "medianflow", "csrt")
+_OPENCV_KINDS = ("tld", "mil", "boosting", "kcf", "csk", "mosse", "medianflow", "csrt", "nano")
 
 #: every tracker name the benchmark knows, in report order
 ENTRIES: dict[str, Entry] = {
@@ -56,6 +59,7 @@ ENTRIES: dict[str, Entry] = {
     "caf-gradient": Entry("caf", {"fusion": "gradient"}, "paper", "CAF with the gradient-image network only"),
     "caf-plus": Entry("caf", {}, "plus", "CAF+: four classifiers fused, size-relative motion, scale filter"),
     **{f"opencv-{k}": Entry("opencv", {"kind": k}, description=f"OpenCV {k}") for k in _OPENCV_KINDS},
+    "nanotrack": Entry("nanotrack", {}, description="NanoTrack v2 run by caftrack (cv2.TrackerNano's steps)"),
 }
 
 
@@ -201,11 +205,22 @@ def _opencv_factory(kind: str) -> Factory:
     return factory
 
 
+def _nanotrack_factory(seed: int = 0, threads: int | None = None) -> Tracker:
+    from .baselines.nanotrack import NanoTrackReplica  # deterministic: no seed
+
+    return NanoTrackReplica(threads=threads or 1)  # onnxruntime's threads (1: the faster here)
+
+
+def _factory(name: str, e: Entry) -> Factory:
+    if e.family == "caf":
+        return _caf_factory(TrackerSpec(name))
+    if e.family == "opencv":
+        return _opencv_factory(e.settings["kind"])
+    return _nanotrack_factory
+
+
 #: name -> factory(seed, threads) for the plain registry names (tests substitute entries here)
-TRACKERS: dict[str, Factory] = {
-    n: (_caf_factory(TrackerSpec(n)) if e.family == "caf" else _opencv_factory(e.settings["kind"]))
-    for n, e in ENTRIES.items()
-}
+TRACKERS: dict[str, Factory] = {n: _factory(n, e) for n, e in ENTRIES.items()}
 
 
 def make_tracker(name: str, seed: int = 0, threads: int | None = None) -> Tracker:

@@ -24,6 +24,14 @@ being updated on later frames (some, e.g. TLD, re-detect).
 
 Frames may be gray ``(H, W)`` or BGR ``(H, W, 3)``; all OpenCV trackers here get a 3-channel BGR
 frame (gray is replicated, which is lossless for those that convert back to gray internally).
+
+**NanoTrack** (``kind="nano"``, ``opencv-nano``) is ``cv.TrackerNano`` with the two ONNX files shipped in
+``caftrack/data/models/nanotrack-v2`` (checked by SHA-256 before use). Gray frames are replicated
+to BGR here too: OpenCV 5.1 fed a 1-channel frame runs the 3-channel network on a 1-channel blob
+and gives other (not better) boxes. It never reports failure; its width and height never go
+below 10 pixels (a 2x2 box becomes 10x10 on the first update) and its box may reach past the
+frame's edges (only the centre is kept inside). Its confidence is ``getTrackingScore()``.
+caftrack's own implementation of the same steps is :mod:`caftrack.baselines.nanotrack`.
 """
 
 from __future__ import annotations
@@ -71,6 +79,23 @@ def _csk(cv2):
     return cv2.TrackerKCF_create(p)
 
 
+def _nano(cv2):
+    # the two ONNX files shipped in caftrack/data/models/nanotrack-v2, checked by SHA-256
+    from ..classifiers.nanotrack import nanotrack_model_paths
+
+    paths = nanotrack_model_paths()
+    p = cv2.TrackerNano_Params()
+    p.backbone = str(paths.backbone)
+    p.neckhead = str(paths.head)
+    # OpenCV 5.1 warns on stderr that its new DNN engine ignores the (default CPU) target: mute it
+    level = cv2.utils.logging.getLogLevel()
+    cv2.utils.logging.setLogLevel(cv2.utils.logging.LOG_LEVEL_ERROR)
+    try:
+        return cv2.TrackerNano_create(p)
+    finally:
+        cv2.utils.logging.setLogLevel(level)
+
+
 #: kind -> (factory taking the cv2 module, is_legacy, description)
 KINDS: dict[str, tuple[Callable, bool, str]] = {
     "tld": (lambda cv2: cv2.legacy.TrackerTLD_create(), True, "TLD, Kalal et al. TPAMI 2012"),
@@ -89,6 +114,7 @@ KINDS: dict[str, tuple[Callable, bool, str]] = {
         "Median Flow, Kalal et al. ICPR 2010",
     ),
     "csrt": (lambda cv2: cv2.TrackerCSRT_create(), False, "CSR-DCF, Lukezic et al. CVPR 2017"),
+    "nano": (_nano, False, "NanoTrack v2, a learned Siamese tracker (H. Chu; OpenCV's cv.TrackerNano)"),
 }
 
 #: Kinds whose OpenCV ``init`` only stores the box: their first ``update`` learns the filter
@@ -98,6 +124,10 @@ KINDS: dict[str, tuple[Callable, bool, str]] = {
 #: ``update`` once on the first frame right after ``init`` (a common OpenCV idiom), so the
 #: filter is trained on frame 1 and detection starts on frame 2, as in the KCF/CSK papers.
 PRIME_ON_FIRST_FRAME = frozenset({"kcf", "csk", "mosse"})
+
+#: Kinds whose ``getTrackingScore()`` is the confidence (NanoTrack: the penalised, windowed
+#: classification score of the best cell, in [0, 1]); the others report 1.0 / 0.0.
+SCORED = frozenset({"nano"})
 
 def _as_bgr(frame: np.ndarray) -> np.ndarray:
     frame = np.asarray(frame)
@@ -124,7 +154,8 @@ class OpenCVTracker(Tracker):
     ``TrackResult.info`` holds ``lost`` (OpenCV reported failure this frame; the box is the
     last good one) and ``kind``. ``seed`` seeds OpenCV's RNG at ``init`` (MIL, OAB, TLD sample
     randomly). OpenCV trackers give no confidence: ``confidence`` is 1.0 on
-    success and 0.0 when lost.
+    success and 0.0 when lost, except NanoTrack (``kind="nano"``), whose confidence is its
+    ``getTrackingScore()``.
     """
 
     def __init__(self, kind: str = "kcf", seed: int = 0) -> None:
@@ -165,5 +196,6 @@ class OpenCVTracker(Tracker):
         out = tuple(float(v) for v in rect) if ok else ()
         if ok and len(out) == 4 and out[2] > 0 and out[3] > 0 and all(np.isfinite(out)):
             self._box = (out[0], out[1], out[2], out[3])
-            return TrackResult(box=self._box, confidence=1.0, info={"lost": False, "kind": self.kind})
+            score = float(self._impl.getTrackingScore()) if self.kind in SCORED else 1.0
+            return TrackResult(box=self._box, confidence=score, info={"lost": False, "kind": self.kind})
         return TrackResult(box=self._box, confidence=0.0, info={"lost": True, "kind": self.kind})

@@ -10,7 +10,9 @@ A job (tracker x sequence x seed) is **done** only when all of these hold:
 
 The fingerprint says what made the results: the package version; the tracker's canonical name
 and, for CAF, its full :class:`~caftrack.config.CAFConfig` (seed and thread count aside) and
-the SHA-256 of its weights file, or for OpenCV trackers the OpenCV version; the seed; and the
+the SHA-256 of its weights file, or for OpenCV trackers the OpenCV version (for ``opencv-nano`` and
+``nanotrack`` also the SHA-256 of the two NanoTrack files, and for ``nanotrack`` the onnxruntime
+version); the seed; and the
 sequence: name, number of frames, first and last image, a digest of the image names and sizes
 and one of the ground truth. Anything else is rerun, and :func:`job_state` says why.
 """
@@ -71,7 +73,17 @@ def tracker_fingerprint(name: str) -> dict[str, Any]:
         return {"name": spec.name, "family": "caf", "config": _plain(cfg), "weights_sha256": file_sha256(weights)}
     import cv2
 
-    return {"name": spec.name, "family": spec.family, "opencv": cv2.__version__}
+    out: dict[str, Any] = {"name": spec.name, "family": spec.family, "opencv": cv2.__version__}
+    if spec.family == "nanotrack" or spec.entry.settings.get("kind") == "nano":
+        from ..classifiers.nanotrack import MODEL_FILES, nanotrack_model_paths
+
+        paths = nanotrack_model_paths()  # checks both files against MODEL_FILES
+        out["models_sha256"] = {role: MODEL_FILES[role][1] for role in paths._fields}
+    if spec.family == "nanotrack":
+        import onnxruntime
+
+        out["onnxruntime"] = onnxruntime.__version__
+    return out
 
 
 def sequence_fingerprint(seq: Sequence) -> dict[str, Any]:
