@@ -7,12 +7,19 @@ The correlation filters (KCF, CSK, MOSSE) and Median Flow/TLD/OAB/CSRT reach 0.9
 sequence, MIL (randomised sampling, not seedable through OpenCV's API) 0.7-0.8.
 """
 
+from pathlib import Path
+
+import cv2
 import numpy as np
 import pytest
 
 from caftrack.baselines import KINDS, OpenCVTracker
-from caftrack.boxes import iou
+from caftrack.boxes import iou, iou_many
+from caftrack.cli import main
 from caftrack.errors import CaftrackError
+from caftrack.io.frames import open_source
+from caftrack.io.results import read_boxes
+from caftrack.registry import make_tracker
 
 from synthetic import frames
 
@@ -54,3 +61,60 @@ def test_lost_keeps_last_box():
 def test_unknown_kind():
     with pytest.raises(CaftrackError, match="valid: tld"):
         OpenCVTracker("nope")
+
+
+# --- NanoTrack v2 (cv2.TrackerNano with the shipped ONNX files) --------------------------------
+
+CLIP = Path(__file__).resolve().parents[1] / "data" / "clips" / "CarDark-100"
+
+
+def test_opencv_nano_tracks_the_clip_and_reports_its_score():
+    """opencv-nano on CarDark-100 (100 frames): mean IoU 0.831 measured with OpenCV 5.1.0 (a box
+    left where it started: 0.217); bound 0.78. The confidence is getTrackingScore: in (0, 1)
+    and not constant (the other OpenCV kinds report 1.0)."""
+    src = open_source(CLIP)
+    frames = list(src)
+    tracker = make_tracker("opencv-nano")
+    assert isinstance(tracker, OpenCVTracker) and tracker.name == "opencv-nano"
+    results = [r for r, _ in tracker.track(frames, src.init_box)]
+    ious = iou_many(np.array([r.box for r in results]), src.ground_truth)
+    assert ious.mean() >= 0.78, ious.mean()
+    conf = np.array([r.confidence for r in results[1:]])
+    assert ((conf > 0) & (conf < 1)).all() and conf.std() > 1e-4
+    assert not any(r.info["lost"] for r in results[1:])
+
+
+def test_opencv_nano_gray_frames_are_tracked_as_replicated_bgr():
+    src = open_source(CLIP)
+    frames = [f for _, f in zip(range(8), src)]
+    gray = [cv2.cvtColor(f, cv2.COLOR_BGR2GRAY) for f in frames]
+    bgr = [cv2.cvtColor(g, cv2.COLOR_GRAY2BGR) for g in gray]
+    a = [r.box for r, _ in OpenCVTracker("nano").track(gray, src.init_box)]
+    b = [r.box for r, _ in OpenCVTracker("nano").track(bgr, src.init_box)]
+    assert a == b and len(set(a)) > 3
+
+
+def test_track_cli_with_opencv_nano(tmp_path, capfd):
+    out = tmp_path / "boxes.txt"
+    assert main(["track", str(CLIP), "--tracker", "opencv-nano", "--out", str(out)]) == 0
+    printed = capfd.readouterr().out
+    boxes = read_boxes(out)  # the OTB file, read back as 0-based boxes
+    src = open_source(CLIP)
+    assert boxes.shape == (100, 4)
+    ious = iou_many(boxes, src.ground_truth)
+    assert ious.mean() >= 0.78
+    assert f"mean IoU {ious.mean():.3f}" in printed
+
+
+def test_nano_job_fingerprints_hold_opencv_onnxruntime_and_the_models():
+    import onnxruntime
+
+    from caftrack.bench.job_record import tracker_fingerprint
+    from caftrack.classifiers.nanotrack import MODEL_FILES
+
+    models = {role: digest for role, (_, digest) in MODEL_FILES.items()}
+    assert tracker_fingerprint("opencv-nano") == {"name": "opencv-nano", "family": "opencv",
+                                                  "opencv": cv2.__version__, "models_sha256": models}
+    assert tracker_fingerprint("nanotrack") == {"name": "nanotrack", "family": "nanotrack", "opencv": cv2.__version__,
+                                                "onnxruntime": onnxruntime.__version__, "models_sha256": models}
+    assert "models_sha256" not in tracker_fingerprint("opencv-csrt")

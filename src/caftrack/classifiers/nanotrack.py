@@ -186,7 +186,7 @@ def crop_square(frame: np.ndarray, center: tuple[float, float], crop_size: int, 
     if left or top or right or bottom:
         if fill is None:
             fill = cv2.mean(frame)
-        inner = frame[max(0, y0):min(H, y1), max(0, x0):min(W, x1)]
+        inner = frame[min(max(0, y0), H):min(max(0, y1), H), min(max(0, x0), W):min(max(0, x1), W)]
         if inner.size == 0:  # the square lies wholly outside the frame: all fill
             px = np.array([fill[:3]], dtype=np.float64).reshape(1, 1, 3)
             patch = np.broadcast_to(np.clip(np.rint(px), 0, 255).astype(np.uint8), (n, n, 3)).copy()
