@@ -39,8 +39,9 @@ class NanoTrackReplica(Tracker):
     ``net`` may be shared between trackers (the networks keep no state between calls);
     ``params``, ``models``, ``runtime`` and ``threads`` make one when it is not given
     (:class:`~caftrack.classifiers.nanotrack.NanoTrackNet`). ``runtime="cv2"`` gives
-    ``cv2.TrackerNano``'s boxes to the pixel; the default, onnxruntime, is about twice as fast and
-    agrees within a pixel (its network outputs differ from cv2.dnn's in the fifth decimal).
+    ``cv2.TrackerNano``'s boxes on every frame; the default, onnxruntime, is about twice as fast;
+    its network outputs differ from cv2.dnn's in the fifth decimal, which on long videos can turn
+    a near-tie the other way (see :mod:`caftrack.classifiers.nanotrack`).
     """
 
     name = "nanotrack"

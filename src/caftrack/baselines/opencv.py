@@ -27,8 +27,9 @@ frame (gray is replicated, which is lossless for those that convert back to gray
 
 **NanoTrack** (``kind="nano"``, ``opencv-nano``) is ``cv.TrackerNano`` with the two ONNX files shipped in
 ``caftrack/data/models/nanotrack-v2`` (checked by SHA-256 before use). Gray frames are replicated
-to BGR here too: OpenCV 5.1 fed a 1-channel frame runs the 3-channel network on a 1-channel blob
-and gives other (not better) boxes. It never reports failure; its width and height never go
+to BGR here too: OpenCV 5.1 does not refuse a 1-channel frame, whose blob has one channel where the
+network takes three, and gives other boxes (mean IoU fed gray / fed replicated: Car4 .820 / .807,
+Dog1 .722 / .808, Suv .593 / .699). It never reports failure; its width and height never go
 below 10 pixels (a 2x2 box becomes 10x10 on the first update) and its box may reach past the
 frame's edges (only the centre is kept inside). Its confidence is ``getTrackingScore()``.
 caftrack's own implementation of the same steps is :mod:`caftrack.baselines.nanotrack`.

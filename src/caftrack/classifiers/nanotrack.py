@@ -8,9 +8,10 @@ to the 4 sides, stride 16). This module runs them and reproduces what OpenCV 5.1
 ``cv2.TrackerNano`` does around them, checked frame by frame against it
 (``tests/test_nanotrack.py``: the same integer boxes on every frame checked, scores within 1e-6).
 
-**What OpenCV 5.1 does** (``modules/video/src/tracking/tracker_nano.cpp``; the file in OpenCV's
-repository up to 4.x differs in three places, and the installed 5.1 behaves as below, found by
-running it: its boxes and ``getTrackingScore`` are matched exactly only with these):
+**What OpenCV 5.1 does.** Its source, ``modules/video/src/tracking/tracker_nano.cpp``, as read at
+several commits of OpenCV's repository, differs in three places (marked "the source" below) from
+what the installed 5.1 does; this is what 5.1 does, found by running it against candidate rules
+(its boxes and ``getTrackingScore`` are matched exactly by these, by none of the other variants tried):
 
 * state: target centre ``pos = (x + w/2, y + h/2)`` and size ``(w, h)``, float32 throughout;
 * crop (``getSubwindow``): a square of ``n`` image pixels whose first pixel is
@@ -18,12 +19,13 @@ running it: its boxes and ``getTrackingScore`` are matched exactly only with the
   frame's mean colour (``cv2.mean``, ``copyMakeBorder``), resized with ``cv2.resize`` (bilinear) to
   127 or 255; the network gets it as float 0-255 **RGB** (``blobFromImage(swapRB=true)``);
 * template: ``n = int(sqrt((w + c(w+h)) (h + c(w+h))))``, context ``c = 0.5``;
-* search: ``s = sqrt((w + c(w+h)) (h + c(w+h)))`` (float: OpenCV 4.x truncated ``w + h`` to int),
-  ``scale_z = 127 / s``, ``n = int(s * 255 / 127)`` (4.x: ``s * (255 / 127)`` in integers, i.e. ``2 s``);
+* search: ``s = sqrt((w + c(w+h)) (h + c(w+h)))`` (float; the source truncates ``w + h`` to int),
+  ``scale_z = 127 / s``, ``n = int(s * 255 / 127)`` in float32 (the source: ``s * (255 / 127)`` with
+  integer division, i.e. ``2 s``);
 * post-processing: softmax of the 2 logits (foreground = channel 1); grid point of cell (row i,
   col j) at ``(16 (j - 8) + 127, 16 (i - 8) + 127)`` in search-crop pixels; box corners
   ``grid -/+ distances``; scale change penalty ``max(r, 1/r)`` of ``size(box) / size(target * scale_z)``
-  with ``size(w, h) = sqrt((w + p)(h + p)), p = (w + h)/2`` (4.x divided by ``size(pos)``, a bug) and
+  with ``size(w, h) = sqrt((w + p)(h + p)), p = (w + h)/2`` (the source divides by ``size(pos)``) and
   ratio change ``max(r, 1/r)`` of ``(w/h)_target / (w/h)_box``; ``penalty = exp(-(rc sc - 1) k)``;
   ``pscore = penalty * prob * (1 - wi) + hanning * wi`` (``cv2.createHanningWindow``); the best cell is
   the first maximum in row-major order; ``lr = penalty * prob * 0.37``; new centre
@@ -41,18 +43,32 @@ terms: OpenCV's boxes sit that much down and right of the target (``int()`` of t
 takes back about half a pixel). :class:`SearchOutput` keeps OpenCV's mapping for boxes, map
 coordinates and read-outs alike, so that they agree with each other and with ``cv2.TrackerNano``.
 
-**Runtime: ``cv2.dnn``.** Measured by ``benchmarks/nanotrack_runtime.py`` on this project's 2-core
-VM (OpenCV 5.1.0, onnxruntime 1.31.1, median of 200 runs)::
+**Runtime: onnxruntime for the per-frame search, cv2.dnn for the template.** Measured by
+``benchmarks/nanotrack_runtime.py`` on this project's 2-core VM (OpenCV 5.1.0, onnxruntime 1.31.1,
+medians of 200 runs, ms; other processes were loading the machine, load average 2.5-4.9)::
 
-    RUNTIME_NUMBERS
+    threads  stage            cv2.dnn   onnxruntime
+    1        backbone 255      2.86-2.99   1.42-1.49
+    1        backbone 127      0.82-0.84   n/a (the graph's input is fixed at 255x255)
+    1        head              1.05-1.09   0.66-0.71
+    1        backbone + head   3.90-4.08   2.08-2.20
+    2        backbone + head   11.6-13.6   2.3-7.0   (no gain from a 2nd thread on a loaded 2-core box)
 
-Besides being at least as fast, ``cv2.dnn`` is the engine ``cv2.TrackerNano`` itself runs, so its
-network outputs are the same numbers and the replica gives OpenCV's boxes exactly; onnxruntime's
-differ in the last bits, enough to flip near-ties between cells. It adds no dependency.
+onnxruntime runs a search in about half the time of ``cv2.dnn``, so it is the default
+(``NanoTrackNet(runtime="onnxruntime", threads=1)``; one thread was the faster here, and a
+benchmark worker runs one thread anyway). Its outputs differ from ``cv2.dnn``'s by up to 3e-5, which
+moves a box by ~1e-4 px. Over 12 full OTB sequences (5,915 frames) its boxes were
+OpenCV's on 8 sequences throughout; on MotorRolling and Suv two frames each came out 1 px off (a
+coordinate rounding to the other integer), and on Dog1 (from frame 978) and Woman (from frame 317)
+the track left OpenCV's for good and differs by up to 15 px (Dog1 AUC .7953 against .7945).
+``runtime="cv2"`` runs the search on ``cv2.dnn``, the engine ``cv2.TrackerNano`` itself runs: the
+same numbers, hence OpenCV's boxes on all 5,915 frames. The template (once per target) always runs on
+``cv2.dnn``: the backbone graph's input is fixed at 1x3x255x255, which ``cv2.dnn`` reshapes for the
+127x127 crop and onnxruntime refuses (running it would need an edited copy of the graph).
 
 Frames are ``uint8`` gray ``(H, W)`` / ``(H, W, 1)`` or BGR ``(H, W, 3)``; gray is replicated to three
-channels (``cv2.TrackerNano`` fed a 1-channel frame runs its 3-channel network on a 1-channel blob and
-gives other boxes; caftrack's ``opencv-nano`` replicates too). Boxes are 0-based ``(x, y, w, h)``.
+channels (``cv2.TrackerNano`` fed a 1-channel frame does not refuse it and gives other boxes;
+caftrack's ``opencv-nano`` replicates too). Boxes are 0-based ``(x, y, w, h)``.
 This module imports nothing of caftrack's but :mod:`caftrack.errors`.
 """
 
