@@ -32,7 +32,7 @@ from caftrack.classifiers.nanotrack import (
     nanotrack_model_paths,
     shipped_models_dir,
 )
-from caftrack.errors import ConfigError, WeightsError
+from caftrack.errors import BoxError, ConfigError, WeightsError
 from caftrack.io.frames import open_source
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -312,3 +312,14 @@ def test_wrong_model_file_even_after_a_good_check(model_copy):
 def test_unknown_runtime():
     with pytest.raises(ConfigError, match="valid: onnxruntime, cv2"):
         NanoTrackNet(runtime="tensorrt")
+
+
+@pytest.mark.parametrize("center,size", [((10.0, 10.0), (0.0, 5.0)), ((np.nan, 3.0), (5.0, 5.0)),
+                                         ((10.0, 10.0), (5.0, -1.0))])
+def test_search_refuses_a_target_without_area(clip, net_cv2, center, size):
+    frames, box = clip
+    feats = net_cv2.template(frames[0], box)
+    with pytest.raises(BoxError, match="not finite with w, h > 0"):
+        net_cv2.search(frames[1], center, size, feats)
+    with pytest.raises(BoxError):
+        net_cv2.template(frames[0], (*center, *size))

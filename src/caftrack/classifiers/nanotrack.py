@@ -44,15 +44,20 @@ takes back about half a pixel). :class:`SearchOutput` keeps OpenCV's mapping for
 coordinates and read-outs alike, so that they agree with each other and with ``cv2.TrackerNano``.
 
 **Runtime: onnxruntime for the per-frame search, cv2.dnn for the template.** Measured by
-``benchmarks/nanotrack_runtime.py`` on this project's 2-core VM (OpenCV 5.1.0, onnxruntime 1.31.1,
-medians of 200 runs, ms; other processes were loading the machine, load average 2.5-4.9)::
+``benchmarks/nanotrack_runtime.py`` on this project's 2-core VM (OpenCV 5.1.0, onnxruntime 1.31.1;
+medians of 200 runs in ms, the range over three runs while other processes loaded the machine to a
+load average of 2.2 to 4.9)::
 
-    threads  stage            cv2.dnn   onnxruntime
-    1        backbone 255      2.86-2.99   1.42-1.49
-    1        backbone 127      0.82-0.84   n/a (the graph's input is fixed at 255x255)
-    1        head              1.05-1.09   0.66-0.71
-    1        backbone + head   3.90-4.08   2.08-2.20
-    2        backbone + head   11.6-13.6   2.3-7.0   (no gain from a 2nd thread on a loaded 2-core box)
+    threads  stage            cv2.dnn      onnxruntime
+    1        backbone 255     2.79-2.99    1.36-1.49
+    1        backbone 127     0.80-0.84    n/a (the graph's input is fixed at 255x255)
+    1        head             1.02-1.09    0.64-0.71
+    1        backbone + head  3.81-4.08    1.99-2.20
+    2        backbone + head  4.07-13.6    2.19-7.04  (a second thread gains nothing on this box)
+
+In the replica's tracking step (Car4, 658 frames, one thread, load 2.2): the whole step takes
+2.68 ms on onnxruntime (backbone + head 2.30, crop 0.21, decoding 0.11) against 4.43 ms on
+``cv2.dnn`` (4.06) and 4.21 ms for ``cv2.TrackerNano`` itself.
 
 onnxruntime runs a search in about half the time of ``cv2.dnn``, so it is the default
 (``NanoTrackNet(runtime="onnxruntime", threads=1)``; one thread was the faster here, and a
@@ -60,7 +65,7 @@ benchmark worker runs one thread anyway). Its outputs differ from ``cv2.dnn``'s 
 moves a box by ~1e-4 px. Over 12 full OTB sequences (5,915 frames) its boxes were
 OpenCV's on 8 sequences throughout; on MotorRolling and Suv two frames each came out 1 px off (a
 coordinate rounding to the other integer), and on Dog1 (from frame 978) and Woman (from frame 317)
-the track left OpenCV's for good and differs by up to 15 px (Dog1 AUC .7953 against .7945).
+the tracks parted (352 and 243 frames differ, by up to 16 and 13 px; Dog1 AUC .7953 against .7945).
 ``runtime="cv2"`` runs the search on ``cv2.dnn``, the engine ``cv2.TrackerNano`` itself runs: the
 same numbers, hence OpenCV's boxes on all 5,915 frames. The template (once per target) always runs on
 ``cv2.dnn``: the backbone graph's input is fixed at 1x3x255x255, which ``cv2.dnn`` reshapes for the
@@ -84,7 +89,7 @@ from typing import Any, NamedTuple
 import cv2
 import numpy as np
 
-from ..errors import ConfigError, FrameError, WeightsError
+from ..errors import BoxError, ConfigError, FrameError, WeightsError
 
 EXEMPLAR_SIZE = 127  #: template crop side (network input)
 INSTANCE_SIZE = 255  #: search crop side (network input)
@@ -461,8 +466,8 @@ class NanoTrackNet:
         the context square around the box centre, resized to 127 (``cv2.TrackerNano.init``)."""
         img = as_bgr(frame)
         x, y, w, h = (_F32(v) for v in box)
-        if not (w > 0 and h > 0 and np.isfinite([x, y, w, h]).all()):
-            raise FrameError(f"template box {tuple(float(v) for v in box)} has no area")
+        if not (np.isfinite([x, y, w, h]).all() and w > 0 and h > 0):
+            raise BoxError(f"template box {tuple(float(v) for v in box)} is not finite with w, h > 0")
         center = (x + w * _F32(0.5), y + h * _F32(0.5))
         n = template_crop_size(w, h, self.params.context_amount)
         return self.features(crop_square(img, center, max(n, 1), EXEMPLAR_SIZE))
@@ -477,6 +482,9 @@ class NanoTrackNet:
         p = self.params
         cx, cy = _F32(center[0]), _F32(center[1])
         tw, th = _F32(target_size[0]), _F32(target_size[1])
+        if not (np.isfinite([cx, cy, tw, th]).all() and tw > 0 and th > 0):
+            raise BoxError(f"search around centre {(float(cx), float(cy))} for size {(float(tw), float(th))}: "
+                           "not finite with w, h > 0")
         _, scale, n = search_scale(tw, th, p.context_amount)
         crop = crop_square(img, (cx, cy), max(n, 1), INSTANCE_SIZE)
         t1 = time.perf_counter()
