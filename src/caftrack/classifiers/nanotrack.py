@@ -62,7 +62,7 @@ In the replica's tracking step (Car4, 658 frames, one thread, load 2.2): the who
 onnxruntime runs a search in about half the time of ``cv2.dnn``, so it is the default
 (``NanoTrackNet(runtime="onnxruntime", threads=1)``; one thread was the faster here, and a
 benchmark worker runs one thread anyway). Its outputs differ from ``cv2.dnn``'s by up to 3e-5, which
-moves a box by ~1e-4 px. Over 12 full OTB sequences (5,915 frames) its boxes were
+moves a box by ~1e-4 px. Over 12 full OTB sequences (5,915 frames; ``benchmarks/nanotrack_vs_opencv.py``) its boxes were
 OpenCV's on 8 sequences throughout; on MotorRolling and Suv two frames each came out 1 px off (a
 coordinate rounding to the other integer), and on Dog1 (from frame 978) and Woman (from frame 317)
 the tracks parted (352 and 243 frames differ, by up to 16 and 13 px; Dog1 AUC .7953 against .7945).
