@@ -44,12 +44,14 @@ if TYPE_CHECKING:
 class Proposal:
     """Where a classifier thinks the target is: ``fraction`` of the particles are drawn around
     ``center`` (image x, y) with translation std ``std`` x sqrt(w h); with ``scale`` (a state
-    scale, :mod:`caftrack.tracking.warping`) they take that scale instead of the last estimate's."""
+    scale, :mod:`caftrack.tracking.warping`) they take that scale instead of the last estimate's.
+    ``score`` is the classifier's own confidence in it (recovery compares finds by it)."""
 
     center: tuple[float, float]
     fraction: float
     std: float
     scale: float | None = None
+    score: float | None = None
 
 
 class FrameView:
@@ -127,6 +129,12 @@ class Classifier:
     def score(self, view: FrameView, states: torch.Tensor) -> torch.Tensor:
         """``(N,)`` float32 confidences in [0, 1] of the ``(N, 6)`` particle ``states``."""
         raise NotImplementedError
+
+    def redetect(self, view: FrameView, size: tuple[float, float], max_crops: int) -> Proposal | None:
+        """Optional: search the whole frame for the target of ``size`` (w, h) when the tracker has
+        lost it (:mod:`caftrack.tracking.recovery`), in at most ``max_crops`` crops; the best find
+        with its ``score``, or ``None``. Classifiers that only look near the prediction return None."""
+        return None
 
     def learn(self, view: FrameView, estimate: torch.Tensor, step: LearnStep) -> bool:
         """Learn from the estimate of this frame; return whether the model was fine-tuned."""

@@ -64,6 +64,8 @@ CLASSIFIERS: dict[str, str] = {
     # caf-plus's correlation filter and colour model (docs/caf-plus.md)
     "dcf": "caftrack.classifiers.correlation_filter:CorrelationFilterClassifier",
     "color": "caftrack.classifiers.color_model:ColorClassifier",
+    # caf-plus's learned Siamese classifier (NanoTrack v2)
+    "siamese": "caftrack.classifiers.siamese:SiameseClassifier",
 }
 
 
@@ -241,6 +243,9 @@ class UpdateConfig(Section):
     #: all (no new positive, no fine-tuning, no filter / histogram / scale update), so an occluder
     #: is not learned as the target; 0 = learn from every frame (the paper)
     gate: float = setting(0.0, 0.0, 1.0)
+    #: caf-plus: nothing is learned while the target is lost (the fused confidence below
+    #: recovery.threshold for recovery.frames frames: occluded, out of view or off with a distractor)
+    pause_when_lost: bool = setting(False)
 
 
 @dataclass(frozen=True)
@@ -342,10 +347,48 @@ class ScaleConfig(Section):
     learning_rate: float = setting(0.025, 0.0, 1.0)  # DSST
 
 
+@dataclass(frozen=True)
+class SiameseConfig(Section):
+    """caf-plus's Siamese classifier: NanoTrack v2's learned network on a search crop around the
+    prediction (:mod:`caftrack.classifiers.siamese`; crop and decoding of ``cv2.TrackerNano``)."""
+
+    KEY = "siamese"
+    #: the engine of the per-frame search: onnxruntime (the faster here) or cv2 (cv2.dnn, the
+    #: numbers of cv2.TrackerNano to the last bit); classifiers/nanotrack.py has the timings
+    runtime: str = setting("onnxruntime", choices=("onnxruntime", "cv2"))
+    #: fraction of the particles drawn around NanoTrack's own box each frame (its windowed,
+    #: penalised best cell), translation std seed_std x sqrt(w h); 0 = no seeds
+    seed_fraction: float = setting(0.0, 0.0, 1.0)
+    seed_std: float = setting(0.05, 0.0, 10.0)
+    #: seeds take the scale of NanoTrack's regressed box (else the last estimate's)
+    seed_scale: bool = setting(True)
+    # NanoTrack's post-processing that picks its box: cv2.TrackerNano's values
+    window_influence: float = setting(0.455, 0.0, 1.0)
+    penalty_k: float = setting(0.055, 0.0, 10.0)
+    size_lr: float = setting(0.37, 0.0, 1.0)
+
+
+@dataclass(frozen=True)
+class RecoveryConfig(Section):
+    """Recovery after loss (:mod:`caftrack.tracking.recovery`): when the fused confidence stays
+    below ``threshold`` for ``frames`` frames, the classifiers that can search the whole frame
+    (the Siamese one) do, and the prediction moves to the best find above ``min_score``."""
+
+    KEY = "recovery"
+    enabled: bool = setting(False)
+    threshold: float = setting(0.3, 0.0, 1.0)
+    frames: int = setting(5, 1, 10_000)
+    min_score: float = setting(0.5, 0.0, 1.0)
+    #: share of the particles drawn around a find
+    fraction: float = setting(0.5, 0.0, 1.0)
+    #: most search crops per frame-wide search (larger crops when the frame needs more)
+    max_crops: int = setting(16, 1, 256)
+
+
 #: CAFConfig's sections, key -> class
 SECTIONS: dict[str, type[Section]] = {c.KEY: c for c in (
     ParticleFilterConfig, MotionConfig, FusionConfig, UpdateConfig, AutoencoderConfig, WindowConfig,
-    CorrelationFilterConfig, ColorConfig, ScaleConfig)}
+    CorrelationFilterConfig, ColorConfig, ScaleConfig, SiameseConfig, RecoveryConfig)}
 
 
 @dataclass(frozen=True)
@@ -367,6 +410,8 @@ class CAFConfig(Section):
     dcf: CorrelationFilterConfig = field(default_factory=CorrelationFilterConfig)
     color: ColorConfig = field(default_factory=ColorConfig)
     scale: ScaleConfig = field(default_factory=ScaleConfig)
+    siamese: SiameseConfig = field(default_factory=SiameseConfig)
+    recovery: RecoveryConfig = field(default_factory=RecoveryConfig)
     seed: int = field(default=0)  # every random choice (particles, negatives) draws from this seed
     threads: int | None = field(default=None)  # torch intra-op threads; None = leave torch's default
 
@@ -408,6 +453,10 @@ class CAFConfig(Section):
         if self.dcf.seed_fraction > 0 and "dcf" not in self.classifiers:
             raise ConfigError("dcf.seed_fraction > 0 seeds particles at the correlation filter's peak: "
                               "add 'dcf' to classifiers")
+        seeded = self.dcf.seed_fraction * ("dcf" in self.classifiers) \
+            + self.siamese.seed_fraction * ("siamese" in self.classifiers)
+        if seeded > 1:
+            raise ConfigError(f"dcf.seed_fraction + siamese.seed_fraction must be at most 1, got {seeded:g}")
 
     def replace(self, **changes: Any) -> "CAFConfig":
         """A copy with ``changes`` applied and validated. Keys are top-level fields (``seed``,

@@ -106,6 +106,16 @@ class MotionModel:
             bound_aspect(states, self.aspect0, s.aspect_bound)
         return states
 
+    def relocate(self, prediction: torch.Tensor, find: Proposal) -> torch.Tensor:
+        """The prediction moved to a recovery find (:mod:`caftrack.tracking.recovery`): its centre
+        (and scale, if it has one); the velocity starts again from 0."""
+        moved = prediction.clone()
+        moved[0], moved[1] = float(find.center[0]), float(find.center[1])
+        if find.scale is not None:
+            moved[SCALE] = float(find.scale)
+        self.drift = torch.zeros(6, dtype=torch.float64)
+        return moved
+
     def observe(self, previous: torch.Tensor, estimate: torch.Tensor) -> None:
         """The frame's estimate: the velocity for the next prediction."""
         if self.settings.velocity:

@@ -36,6 +36,7 @@ from .fusion import fuse, fusion_weights
 from .malloc_tuning import keep_frame_buffers
 from .motion import MotionModel
 from .particle_filter import ParticleFilter
+from .recovery import Recovery
 from .warping import box_to_state, state_to_box
 
 
@@ -129,6 +130,7 @@ class CAFTracker(Tracker):
         self._pf = ParticleFilter(state, cfg.particles.num_particles, cfg.particles.transition_std, self._gen,
                                   cfg.particles.resample_every_frame)
         self._motion = MotionModel(cfg.motion, state, self._gen)
+        self._recovery = Recovery(cfg.recovery)
         self._estimate = state.clone()
         self._frames = 1
 
@@ -142,7 +144,10 @@ class CAFTracker(Tracker):
         previous = self._estimate
         view.prediction = self._motion.predict(previous)
         running = [self._classifiers[i] for i in self._running]
-        proposals = [p for c in running if (p := c.look(view)) is not None]
+        find = self._recovery.search(view, running, previous)  # lost: look over the whole frame
+        if find is not None:
+            view.prediction = self._motion.relocate(view.prediction, find)
+        proposals = [p for c in running if (p := c.look(view)) is not None] + ([find] if find else [])
         clock.lap("look")
         states = self._motion.propagate(self._pf, previous, proposals)  # importance sampling (III.C)
         clock.lap("propagate")
@@ -161,18 +166,22 @@ class CAFTracker(Tracker):
         step = LearnStep(confidence < self.config.update.threshold, states,
                          None if self._refiners else best, confidence)
         updated = self._learn(view, estimate, step, running)
+        self._recovery.observe(confidence)
         self._motion.observe(previous, estimate)
         self._estimate = estimate
         clock.lap("learn")
         info: dict[str, object] = {f"weight_{n}": float(w) for n, w in zip(self.classifier_names, weights)}
         info["updated"] = updated
+        info["lost"] = self._recovery.lost
         info["timings"] = clock.total()
         return TrackResult(box=state_to_box(estimate), confidence=confidence, info=info)
 
     def _learn(self, view: FrameView, estimate: torch.Tensor, step: LearnStep, running: list[Classifier]) -> bool:
-        """The update policy (III.C): below caf-plus's gate nothing is learned; otherwise every
-        classifier and refiner learns, and below tau the sample-trained ones fine-tune."""
-        if step.confidence < self.config.update.gate:
+        """The update policy (III.C): below caf-plus's gate, or while the target is lost with
+        ``update.pause_when_lost``, nothing is learned; otherwise every classifier and refiner
+        learns, and below tau the sample-trained ones fine-tune."""
+        u = self.config.update
+        if step.confidence < u.gate or (u.pause_when_lost and self._recovery.lost):
             return False
         updated = False
         for c in running:

@@ -1,0 +1,114 @@
+"""A learned Siamese classifier in CAF's fusion: NanoTrack v2's network (caf-plus, settings ``siamese``).
+
+NanoTrack (:mod:`caftrack.classifiers.nanotrack`, the shipped ONNX files of ``cv2.TrackerNano``)
+was trained on GOT-10k to tell one object from its surroundings; CAF's other classifiers learned
+to reconstruct CIFAR patches (the auto-encoders) or are hand-made (filter, histograms). As a
+classifier of the fusion (paper III.B, with M = 5 in caf-plus):
+
+* :meth:`~SiameseClassifier.start`: the template features of the first frame's box. They are
+  never replaced: the first frame's appearance is not forgotten, whatever the video does later.
+* :meth:`~SiameseClassifier.look`: one search crop around the motion model's prediction (sized for
+  the prediction's box, as NanoTrack sizes it for its own state), the backbone and head, and the
+  decoding of ``cv2.TrackerNano``; NanoTrack's own box (its penalised, cosine-windowed best cell)
+  is a :class:`~caftrack.classifiers.base.Proposal`: ``siamese.seed_fraction`` of the particles
+  are drawn around it, at its scale.
+* :meth:`~SiameseClassifier.score`: each particle's confidence is the foreground probability map
+  (softmax of the classification logits, in [0, 1]) read at the particle's centre, bilinear between
+  the 16 x 16 cells; 0 outside the map.
+* :meth:`~SiameseClassifier.redetect`: the whole frame, searched in crops at the target's scale,
+  for the recovery policy (:mod:`caftrack.tracking.recovery`) when the target is lost.
+* :meth:`~SiameseClassifier.learn`: nothing (the network is not fine-tuned).
+
+Centres: caftrack's state centre is ``x + (w - 1) / 2`` (OTB's rule), NanoTrack's ``x + w / 2``;
+the read-out and the proposal convert between the two.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import torch
+
+from ..tracking.warping import ASPECT, PATCH_SIZE, box_to_state, state_to_box
+from .base import Classifier, FrameView, Proposal
+from .nanotrack import NanoTrackNet, NanoTrackParams, SearchOutput, as_bgr, search_scale
+
+#: NanoTrack's centre is half a pixel right of and below caftrack's (x + w/2 against x + (w-1)/2)
+HALF = 0.5
+
+
+def _bgr(view: FrameView) -> np.ndarray:
+    return view.memo("siamese.bgr", lambda: as_bgr(view.image))
+
+
+class SiameseClassifier(Classifier):
+    """NanoTrack v2 as a classifier of the fusion (module docstring)."""
+
+    @classmethod
+    def load(cls, config, names):
+        s = config.siamese
+        params = NanoTrackParams(window_influence=s.window_influence, penalty_k=s.penalty_k, size_lr=s.size_lr)
+        return NanoTrackNet(params, runtime=s.runtime, threads=1)
+
+    def start(self, view, box):
+        self.net: NanoTrackNet = self.resources
+        self.template = self.net.template(_bgr(view), box)
+        self.aspect0 = float(box_to_state(box)[ASPECT])
+        self.out: SearchOutput | None = None
+
+    def _search(self, view: FrameView, center: tuple[float, float], size: tuple[float, float]) -> SearchOutput:
+        return self.net.search(_bgr(view), (center[0] + HALF, center[1] + HALF), size, self.template)
+
+    def _proposal(self, out: SearchOutput, fraction: float, std: float, score: float | None = None) -> Proposal:
+        best = out.best()
+        scale = None
+        if self.config.siamese.seed_scale:  # the box's area at the tracker's fixed aspect
+            w, h = best.size
+            scale = math.sqrt(w * h / self.aspect0) / PATCH_SIZE
+        return Proposal((best.center[0] - HALF, best.center[1] - HALF), fraction, std, scale,
+                        score=best.prob if score is None else score)
+
+    def look(self, view):
+        assert view.prediction is not None
+        _, _, w, h = state_to_box(view.prediction)
+        self.out = self._search(view, (float(view.prediction[0]), float(view.prediction[1])), (w, h))
+        s = self.config.siamese
+        return self._proposal(self.out, s.seed_fraction, s.seed_std) if s.seed_fraction else None
+
+    def score(self, view, states):
+        assert self.out is not None
+        centers = states[:, :2].numpy() + HALF
+        return torch.from_numpy(self.out.prob_at(centers, outside=0.0).astype(np.float32))
+
+    def redetect(self, view: FrameView, size: tuple[float, float], max_crops: int) -> Proposal | None:
+        """The best foreground probability over the whole frame, searched in a grid of crops at the
+        target's ``size`` (crops enlarged until at most ``max_crops`` cover the frame): a proposal
+        at the best cell's box, its ``score`` that cell's probability (no window, no penalty)."""
+        H, W = view.shape
+        _, scale_z, crop = search_scale(size[0], size[1])
+        # the map's grid points cover the crop's central 16 cells x 16 px / scale_z image pixels
+        cover = 15 * 16 / scale_z
+        k = max(1.0, math.sqrt(math.ceil(W / cover) * math.ceil(H / cover) / max_crops))
+        size = (size[0] * k, size[1] * k)
+        cover *= k
+        nx, ny = max(1, math.ceil(W / cover)), max(1, math.ceil(H / cover))
+        best: tuple[float, SearchOutput] | None = None
+        for iy in range(ny):
+            for ix in range(nx):
+                center = ((ix + 0.5) * W / nx, (iy + 0.5) * H / ny)
+                out = self._search(view, center, size)
+                peak = float(out.prob.max())
+                if best is None or peak > best[0]:
+                    best = (peak, out)
+        if best is None:
+            return None
+        peak, out = best
+        i, j = np.unravel_index(int(np.argmax(out.prob)), out.prob.shape)
+        x, y, bw, bh = (float(v) for v in out.boxes[i, j])
+        center = (x + bw / 2 - HALF, y + bh / 2 - HALF)
+        scale = math.sqrt(bw * bh / self.aspect0) / PATCH_SIZE if self.config.siamese.seed_scale else None
+        return Proposal(center, self.config.recovery.fraction, self.config.siamese.seed_std, scale, score=peak)
+
+    def learn(self, view, estimate, step):
+        return False

@@ -1,0 +1,51 @@
+"""Recovery after loss (caf-plus, settings ``recovery``): look beyond the last estimate's neighbourhood.
+
+The paper's particle filter only searches near its last estimate (III.C), and so do caf-plus's
+window classifiers: once the target has gone behind something, out of view or off with a
+distractor, nothing brings the tracker back. :class:`Recovery` watches the max fused confidence
+of Eq. (8): when it has stayed below ``threshold`` for ``frames`` frames in a row the target is
+*lost*, and on every frame while it is lost the classifiers that can search the whole frame
+(:meth:`caftrack.classifiers.base.Classifier.redetect`: the Siamese one) do. If the best find
+scores at least ``min_score`` (its own confidence: NanoTrack's foreground probability), the
+prediction moves there before the classifiers look (:meth:`caftrack.tracking.motion.MotionModel.relocate`)
+and ``fraction`` of the particles are drawn around it; the fusion then decides, as on any frame.
+
+While lost, the update policy learns nothing when ``update.pause_when_lost`` is set (caf-plus),
+so that the models are not taught the occluder or the background.
+"""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import torch
+
+from ..classifiers.base import Classifier, FrameView, Proposal
+from .config import RecoveryConfig
+from .warping import state_to_box
+
+
+class Recovery:
+    """The lost / found state of one target (module docstring)."""
+
+    def __init__(self, settings: RecoveryConfig):
+        self.settings = settings
+        self.low = 0  # frames in a row with the fused confidence below the threshold
+
+    @property
+    def lost(self) -> bool:
+        return self.low >= self.settings.frames
+
+    def search(self, view: FrameView, classifiers: Sequence[Classifier], previous: torch.Tensor) -> Proposal | None:
+        """While lost (and enabled): the best whole-frame find scoring at least ``min_score``, else None."""
+        s = self.settings
+        if not (s.enabled and self.lost):
+            return None
+        size = state_to_box(previous)[2:]
+        finds = [p for c in classifiers if (p := c.redetect(view, size, s.max_crops)) is not None]
+        finds = [p for p in finds if p.score is not None and p.score >= s.min_score]
+        return max(finds, key=lambda p: float(p.score or 0.0)) if finds else None
+
+    def observe(self, confidence: float) -> None:
+        """The frame's max fused confidence."""
+        self.low = self.low + 1 if confidence < self.settings.threshold else 0
