@@ -39,7 +39,7 @@ from typing import Iterable
 
 from ..atomic import atomic_write_text
 from ..errors import DatasetError
-from .layout import job_dir, list_seeds, result_names, run_trackers
+from .layout import job_dir, list_seeds, result_names, run_trackers, tracker_folder
 
 FORMATS = ("otb", "got10k", "pysot")
 
@@ -131,8 +131,10 @@ class ExportSummary:
 
 
 def _folder_name(tracker: str) -> str:
-    """A tracker folder name every toolkit accepts (variant names keep their brackets)."""
-    return _SAFE.sub("_", tracker)
+    """A tracker folder name every toolkit accepts (variant names keep their brackets): the run
+    folder's own (:func:`~caftrack.bench.layout.tracker_folder`, never a path), other
+    characters replaced by ``_``."""
+    return _SAFE.sub("_", tracker_folder(tracker))
 
 
 def export_run(

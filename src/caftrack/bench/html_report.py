@@ -32,8 +32,20 @@ from ..errors import CaftrackError
 from ..io.otb import ATTRIBUTE_NAMES, ATTRIBUTES
 from .datasets import Sequence, load_otb_sequence
 from .formats import find_results_file
-from .layout import JobFiles, data_folders, read_manifest
-from .report import NDIGITS, ROWS, SPEED_HEADER, ColumnKind, Report, fusion_file, plot_file, rank_scores, speed_rows
+from .layout import data_folders, read_manifest
+from .report import (
+    NDIGITS,
+    ROWS,
+    SPEED_HEADER,
+    ColumnKind,
+    Report,
+    caf_logs,
+    fusion_file,
+    fusion_notes,
+    plot_file,
+    rank_scores,
+    speed_rows,
+)
 from .scoring import Metric
 
 THUMB_WIDTH = 320
@@ -217,18 +229,16 @@ def _sequence_section(report: Report, out: Path, runs, root, annotations, colors
 def _fusion_section(report: Report, out: Path, runs, fusion_seqs) -> str:
     from ..io.fusion_plot import plot_fusion_weights
     from ..io.track_log import read_track_log
-    from ..registry import is_caf
 
     if runs is None:
         return '<p class="meta">No run folder: no per-frame logs.</p>'
     seqs = list(fusion_seqs) if fusion_seqs else list(report.sequences)
+    logs = caf_logs(report, runs)
     figs = []
     for c in report.columns:
-        if c.kind is not ColumnKind.RUN or not is_caf(c.name):
-            continue
         for s in seqs:
-            p = JobFiles.of(runs, c.name, s, 0).log
-            if not p.is_file():
+            p = logs.get(c.name, {}).get(s)
+            if p is None:
                 continue
             rows = read_track_log(p)
             if not any(math.isfinite(r.weight_gray) for r in rows):
@@ -236,9 +246,11 @@ def _fusion_section(report: Report, out: Path, runs, fusion_seqs) -> str:
             fname = fusion_file(c.name, s)  # drawn now: a file of an earlier report may be stale
             plot_fusion_weights(rows, out / fname, title=f"{c.name}: fusion weights, {s}")
             figs.append(_plot_figure(out, fname, f"{c.name}, {s}"))
+    notes = "".join(f'<p class="note">{_e(n)}</p>' for n in fusion_notes(report, runs, fusion_seqs)) \
+        if fusion_seqs else ""
     if not figs:
-        return '<p class="meta">No CAF per-frame logs with fusion weights in this run.</p>'
-    return f'<div class="plots small">{"".join(figs)}</div>'
+        return notes + '<p class="meta">No CAF per-frame logs with fusion weights for these sequences.</p>'
+    return f'{notes}<div class="plots small">{"".join(figs)}</div>'
 
 
 # ----------------------------------------------------------------------------- the page
@@ -279,7 +291,9 @@ def write_html(
         f"<h1>{_e(title)}</h1>",
         f'<p class="meta">{len(report.columns)} trackers on {len(report.sequences)} sequences: '
         f'{_e(", ".join(report.sequences))}. Scored with the OTB toolkit v1.0 rules; cells are '
-        f"<code>score/rank</code>, the best in bold. caftrack {_e(ver)}, {time.strftime('%Y-%m-%d %H:%M')}.</p>",
+        f"<code>score/rank</code>, the best in bold. Page made by caftrack {_e(ver)}, "
+        f"{time.strftime('%Y-%m-%d %H:%M')}.</p>",
+        f'<p class="meta">{_e(report.versions_line())}</p>',
     ]
     parts += [f'<p class="note">note: {_e(n)}</p>' for n in report.notes]
 

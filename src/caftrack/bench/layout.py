@@ -4,9 +4,10 @@ manifest. The runner (:mod:`caftrack.bench.runner`), the job records
 
 Layout::
 
-    RUNS/manifest.json                   what was run: trackers, subset, seeds, root, versions,
-                                         wall time, workers, executor, per-sequence attributes,
-                                         and per invocation the jobs rerun and why
+    RUNS/manifest.json                   what was run: trackers and their folders, subset, seeds,
+                                         root, versions, wall time, workers, executor,
+                                         per-sequence attributes, and per invocation the jobs
+                                         rerun and why and the versions it ran with
     RUNS/errors.log                      every failed job: a header line + its traceback
     RUNS/<tracker>/<Seq>.txt             seed 0: OTB results, one 1-based "x,y,w,h" line per frame
     RUNS/<tracker>/<Seq>.times.txt       seconds per frame (init for frame 1, update after), one a line
@@ -22,13 +23,28 @@ Layout::
 So ``RUNS/<tracker>`` is an ordinary OTB results folder (what ``caftrack score`` and published
 results use) for seed 0. Temporary files are ``.<Seq>.*`` (:mod:`caftrack.atomic`), which
 :meth:`JobFiles.remove_leftovers` clears before a job reruns.
+
+**Names become paths here, and only here** (:func:`tracker_folder`, :func:`check_sequence_name`),
+so nothing a job writes lands outside ``RUNS``:
+
+* ``<tracker>`` is the tracker's canonical name when that is a safe folder name
+  (:func:`unsafe_name`: no ``/``, ``\\``, ``..``, NUL or control character, no leading ``.``, at
+  most :data:`MAX_NAME` bytes), which every registry name and ordinary variant is; any other
+  name (a variant holding a path, ``caf[weights=/path/w.safetensors]``) gets one folder named
+  by a readable slug and a short hash of the name, ``caf_weights=_path_w.safetensors_-<12 hex>``.
+  ``manifest.json``'s ``folders`` records every tracker's folder, and the report and the
+  exporter list the tracker under its own name;
+* ``<Seq>`` must be a safe file name itself: a sequence named by a path is refused
+  (:class:`~caftrack.errors.DatasetError`), since a sequence is a folder of ``--root``.
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import platform
+import re
 import tempfile
 import time
 from dataclasses import dataclass
@@ -44,14 +60,68 @@ ERRORS_LOG = "errors.log"
 STALE = "stale"
 RECORD_SUFFIX = ".job.json"
 #: what ``manifest.json`` says about the layout
-LAYOUT = ("RUNS/<tracker>/<Seq>.txt (seed 0), RUNS/<tracker>/seed-<k>/<Seq>.txt (seed k); "
+LAYOUT = ("RUNS/<tracker>/<Seq>.txt (seed 0), RUNS/<tracker>/seed-<k>/<Seq>.txt (seed k), <tracker> being "
+          "the tracker's folder in 'folders'; "
           "<Seq>.times.txt seconds per frame; <Seq>.frames.csv per-frame CAF log; <Seq>.job.json the job's "
           "fingerprint and file checksums")
 
 
+#: the longest name (UTF-8 bytes) used as a file or folder name as it is; with ``.``, the
+#: suffixes (``.job.json``, ``.txt.partial``) and a temporary file's random part it stays far
+#: below the 255 bytes file systems allow
+MAX_NAME = 120
+#: characters a slug keeps (a tracker folder of a name that is not safe as it is)
+_SLUG_DROP = re.compile(r"[^A-Za-z0-9._+=,\[\]()-]+")
+_SLUG_LEN = 60
+
+
+def unsafe_name(name: str) -> str | None:
+    """Why ``name`` cannot be used as one file or folder name inside the run folder, or ``None``
+    when it can (it then stays one path component, inside ``RUNS``, visible)."""
+    if not name:
+        return "it is empty"
+    if "/" in name or "\\" in name:
+        return "it holds a path separator"
+    if "\0" in name or any(ord(c) < 32 or ord(c) == 127 for c in name):
+        return "it holds a NUL or control character"
+    if name.startswith("."):
+        return "it starts with '.'"
+    if ".." in name:
+        return "it holds '..'"
+    if len(name.encode("utf-8", "surrogatepass")) > MAX_NAME:
+        return f"it is longer than {MAX_NAME} bytes"
+    return None
+
+
+def tracker_folder(tracker: str) -> str:
+    """The one folder name of ``tracker`` (a canonical name) under ``RUNS``: the name itself when it
+    is safe (:func:`unsafe_name`), else a readable slug of it and the first 12 hex digits of its
+    SHA-256, e.g. ``caf[weights=/w/a.safetensors]`` -> ``caf[weights=_w_a.safetensors]-1f0c...``.
+    Safe names map to themselves, so a folder name maps to itself too."""
+    if unsafe_name(tracker) is None:
+        return tracker
+    digest = hashlib.sha256(tracker.encode("utf-8", "surrogatepass")).hexdigest()[:12]
+    slug = _SLUG_DROP.sub("_", tracker)
+    while ".." in slug:
+        slug = slug.replace("..", "_")
+    slug = slug.lstrip("._")[:_SLUG_LEN] or "tracker"
+    return f"{slug}-{digest}"
+
+
+def check_sequence_name(name: str) -> str:
+    """``name`` if a sequence of that name can have its files in a tracker folder, else
+    :class:`DatasetError` saying why (a path is not a sequence name)."""
+    why = unsafe_name(str(name))
+    if why is not None:
+        raise DatasetError(f"sequence name {str(name)[:200]!r} cannot name files in the run folder: {why} "
+                           f"(a sequence is a folder of --root, named without its path)")
+    return str(name)
+
+
 def job_dir(runs: str | os.PathLike, tracker: str, seed: int = 0) -> Path:
-    """Folder of one tracker's files for ``seed``: ``RUNS/<tracker>`` or ``RUNS/<tracker>/seed-<k>``."""
-    base = Path(runs) / tracker
+    """Folder of one tracker's files for ``seed``: ``RUNS/<tracker>`` or ``RUNS/<tracker>/seed-<k>``,
+    ``<tracker>`` being :func:`tracker_folder` of the name."""
+    base = Path(runs) / tracker_folder(tracker)
     return base if int(seed) == 0 else base / f"seed-{int(seed)}"
 
 
@@ -61,6 +131,9 @@ class JobFiles:
 
     folder: Path
     seq: str
+
+    def __post_init__(self) -> None:
+        check_sequence_name(self.seq)
 
     @classmethod
     def of(cls, runs: str | os.PathLike, tracker: str, seq: str, seed: int = 0) -> "JobFiles":
@@ -124,7 +197,7 @@ def is_results_file(path: Path) -> bool:
 
 def list_seeds(runs: str | os.PathLike, tracker: str) -> list[int]:
     """Seeds present for ``tracker`` in ``runs`` (0 when ``RUNS/<tracker>/<Seq>.txt`` exist)."""
-    base = Path(runs) / tracker
+    base = job_dir(runs, tracker, 0)
     seeds = []
     if any(is_results_file(p) for p in base.glob("*.txt")):
         seeds.append(0)
@@ -140,11 +213,15 @@ def result_names(folder: Path) -> list[str]:
 
 
 def run_trackers(runs: str | os.PathLike) -> list[str]:
-    """Tracker folders of ``runs`` (those holding seed-0 results), manifest order first."""
+    """The trackers of ``runs`` that have seed-0 results, by name: the manifest's trackers first
+    (in its order; their folders per :func:`tracker_folder`), then any other tracker folder
+    (named by its folder)."""
     manifest = read_manifest(runs)
-    found = [d.name for d in sorted(Path(runs).iterdir()) if d.is_dir() and 0 in list_seeds(runs, d.name)]
-    order = [t for t in manifest.get("trackers", []) if t in found]
-    return order + [t for t in found if t not in order]
+    found = [d.name for d in sorted(Path(runs).iterdir())
+             if d.is_dir() and unsafe_name(d.name) is None and 0 in list_seeds(runs, d.name)]
+    named = [str(t) for t in manifest.get("trackers", []) if tracker_folder(str(t)) in found]
+    claimed = {tracker_folder(t) for t in named}
+    return list(dict.fromkeys(named)) + [d for d in found if d not in claimed]
 
 
 def check_writable(folder: Path) -> None:
@@ -170,23 +247,27 @@ def append_error(runs: Path, key: str, traceback: str) -> None:
 
 
 def read_manifest(runs: str | os.PathLike) -> dict:
-    """``RUNS/manifest.json`` as a dict ({} when absent)."""
+    """``RUNS/manifest.json`` as a dict ({} when absent); a file that cannot be read, is not JSON
+    or not a JSON object raises :class:`DatasetError` naming it (it is never replaced then)."""
     path = Path(runs) / MANIFEST
     if not path.is_file():
         return {}
     try:
-        return json.loads(path.read_text())
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise DatasetError(f"{path} cannot be read: {exc.strerror or exc}") from None
     except ValueError:
-        raise DatasetError(f"{path} is not valid JSON") from None
+        raise DatasetError(f"{path} is not valid JSON (damaged?): repair it or move it away; "
+                           f"it records what was run in {Path(runs)}") from None
+    if not isinstance(data, dict):
+        raise DatasetError(f"{path} is not a caftrack manifest (a JSON {type(data).__name__}, not an object)")
+    return data
 
 
 def check_root(runs: Path, meta: Mapping[str, Any]) -> None:
-    """Refuse to mix sequences of two roots in one run folder."""
-    old: dict = {}
-    try:
-        old = read_manifest(runs)
-    except DatasetError:
-        pass
+    """Refuse a run folder whose manifest cannot be read (:func:`read_manifest`), and one made
+    from another sequences root (mixing sequences of two roots in one run folder)."""
+    old = read_manifest(runs)
     before, now = old.get("root"), meta.get("root")
     if before and now and Path(before) != Path(now):
         raise DatasetError(f"{runs} holds runs on the sequences in {before}, not {now}: pass --root {before}, "
@@ -202,42 +283,76 @@ def data_folders(manifest: Mapping[str, Any], root: str | os.PathLike | None = N
     return (Path(r) if r else None), (Path(a) if a else None)
 
 
+#: the packages whose versions a run records (``versions()``); ``opencv`` is ``cv2.__version__``
+VERSION_KEYS = ("caftrack", "torch", "opencv", "numpy")
+
+
 def versions() -> dict:
-    """Package versions from their metadata (no import: torch alone takes seconds to import)."""
+    """The versions this process runs with: ``caftrack``, ``torch`` and ``numpy`` from their
+    package metadata (no import: torch alone takes seconds to import), ``opencv`` as ``cv2``
+    reports it and the package it came from, plus Python, the platform and Dask."""
     from importlib.metadata import PackageNotFoundError, version
 
     out = {"python": platform.python_version(), "platform": platform.platform()}
-    for dist in ("caftrack", "numpy", "opencv-contrib-python-headless", "torch", "dask", "distributed"):
+    for dist in ("caftrack", "torch", "numpy", "opencv-contrib-python-headless", "dask", "distributed"):
         try:
             out[dist] = version(dist)
         except PackageNotFoundError:
             pass
+    try:
+        import cv2
+
+        out["opencv"] = str(cv2.__version__)
+    except ImportError:  # pragma: no cover - a dependency
+        pass
     return out
+
+
+def run_versions(manifest: Mapping[str, Any]) -> list[dict]:
+    """The distinct :data:`VERSION_KEYS` versions a run folder's invocations ran with, oldest
+    first (a manifest from before per-invocation versions gives its one top-level record)."""
+    records = [inv.get("versions") for inv in manifest.get("invocations", []) if isinstance(inv, dict)]
+    records = [r for r in records if isinstance(r, dict)] or (
+        [manifest["versions"]] if isinstance(manifest.get("versions"), dict) else [])
+    out: list[dict] = []
+    for r in records:
+        v = {k: str(r.get(k, "?")) for k in VERSION_KEYS}
+        if r.get("opencv") is None and r.get("opencv-contrib-python-headless"):  # older manifests
+            v["opencv"] = str(r["opencv-contrib-python-headless"])
+        if v not in out:
+            out.append(v)
+    return out
+
+
+def format_versions(v: Mapping[str, Any]) -> str:
+    """``caftrack 0.1.0, torch 2.13.0, OpenCV 5.1.0, NumPy 2.4.6``."""
+    label = {"caftrack": "caftrack", "torch": "torch", "opencv": "OpenCV", "numpy": "NumPy"}
+    return ", ".join(f"{label[k]} {v.get(k, '?')}" for k in VERSION_KEYS)
 
 
 def write_manifest(runs: Path, sequences: Iterable, trackers: list[str], seeds: int,
                    invocation: Mapping[str, Any], meta: Mapping[str, Any]) -> None:
     """Merge this invocation into ``RUNS/manifest.json``: ``meta`` (root, subset, ...), the
-    trackers and sequences (frames, attribute flags) of every invocation so far, versions, and
-    ``invocation`` (wall time, workers, executor, scheduler, job counts, reruns) appended."""
+    trackers (and their folders, :func:`tracker_folder`) and sequences (frames, attribute flags)
+    of every invocation so far, the versions, and ``invocation`` (wall time, workers, executor,
+    scheduler, job counts, reruns, the versions it ran with) appended. A manifest that cannot be
+    read is not replaced (:func:`read_manifest` raises)."""
     path = Path(runs) / MANIFEST
-    old: dict = {}
-    if path.is_file():
-        try:
-            old = json.loads(path.read_text())
-        except (OSError, ValueError):
-            old = {}
+    old = read_manifest(runs)
     seqs = dict(old.get("sequences", {}))
     for s in sequences:
         seqs[s.name] = {"frames": len(s), "attributes": [a for a in ATTRIBUTES if a in s.attributes]}
+    names = list(dict.fromkeys(list(old.get("trackers", [])) + list(trackers)))
+    now = versions()
     manifest = {
         **dict(meta),
-        "trackers": list(dict.fromkeys(list(old.get("trackers", [])) + list(trackers))),
+        "trackers": names,
+        "folders": {t: tracker_folder(str(t)) for t in names},
         "seeds": max(int(seeds), int(old.get("seeds", 0))),
         "sequences": seqs,
         "layout": LAYOUT,
-        "versions": versions(),
+        "versions": now,
         **{k: invocation[k] for k in ("wall_seconds", "workers", "executor", "scheduler")},
-        "invocations": list(old.get("invocations", [])) + [dict(invocation)],
+        "invocations": list(old.get("invocations", [])) + [{**dict(invocation), "versions": now}],
     }
     atomic_write_text(path, json.dumps(manifest, indent=2) + "\n", mkdir=True)

@@ -39,7 +39,19 @@ from ..errors import CaftrackError, DatasetError
 from ..io import otb
 from ..io.otb import ATTRIBUTES
 from .formats import find_results_file
-from .layout import JobFiles, data_folders, job_dir, list_seeds, read_manifest, result_names, run_trackers
+from .layout import (
+    JobFiles,
+    check_sequence_name,
+    data_folders,
+    format_versions,
+    job_dir,
+    list_seeds,
+    read_manifest,
+    result_names,
+    run_trackers,
+    run_versions,
+    tracker_folder,
+)
 from .scoring import Metric, TrackerScore, score_folder
 
 ROWS = ("Overall",) + ATTRIBUTES
@@ -112,6 +124,23 @@ class Report:
     sequences: list[str]
     attributes: dict[str, frozenset[str]]
     notes: list[str]
+    #: the distinct versions (caftrack, torch, OpenCV, NumPy) the run's invocations ran with
+    #: (:func:`~caftrack.bench.layout.run_versions`); more than one gives a note
+    versions: list[dict] = field(default_factory=list)
+
+    def versions_line(self) -> str:
+        """``Ran with caftrack 0.1.0, torch 2.13.0, OpenCV 5.1.0, NumPy 2.4.6.`` (each set when the
+        run's invocations differ; "versions not recorded" for a run without them)."""
+        if not self.versions:
+            return "Versions not recorded in the run's manifest."
+        return "Ran with " + "; ".join(format_versions(v) for v in self.versions) + "."
+
+    def versions_warning(self) -> str | None:
+        """A warning when the run's invocations ran with different versions, else ``None``."""
+        if len(self.versions) < 2:
+            return None
+        return (f"the run's invocations ran with {len(self.versions)} different sets of versions: "
+                + "; ".join(format_versions(v) for v in self.versions) + " (scores may not compare)")
 
     def counts(self) -> dict[str, int]:
         n = {"Overall": len(self.sequences)}
@@ -191,6 +220,10 @@ def build_report(
     else:
         attrs = otb.attribute_flags("otb2013", covered)
         notes.append("no manifest.json: OTB-2013 attribute flags used")
+    vers = run_versions(manifest)
+    warning = Report([], [], {}, [], vers).versions_warning()
+    if warning:
+        notes.append(warning)
     gts = ground_truth(covered, *data_folders(manifest, root, annotations))
     columns = []
     for t in trackers:
@@ -213,7 +246,7 @@ def build_report(
             name = d.name if d.name not in taken else f"{d.name} ({pub.name})"
             taken.add(name)
             columns.append(Column(name, ColumnKind.PUBLISHED, d, score_folder(d, gts, attrs, name)))
-    return Report(columns, covered, attrs, notes)
+    return Report(columns, covered, attrs, notes, vers)
 
 
 # ----------------------------------------------------------------------------- output
@@ -288,8 +321,43 @@ def plot_file(kind: str, row: str) -> str:
 
 
 def fusion_file(tracker: str, sequence: str) -> str:
-    """The report-relative file of ``tracker``'s fusion-weight plot on ``sequence``."""
-    return f"fusion/{tracker}_{sequence}.png"
+    """The report-relative file of ``tracker``'s fusion-weight plot on ``sequence`` (named after
+    the tracker's run folder, :func:`~caftrack.bench.layout.tracker_folder`: never a path)."""
+    return f"fusion/{tracker_folder(tracker)}_{check_sequence_name(sequence)}.png"
+
+
+def caf_logs(report: Report, runs: str | os.PathLike | None) -> dict[str, dict[str, Path]]:
+    """``tracker -> {sequence: <Seq>.frames.csv}``: the seed-0 per-frame logs of the report's CAF
+    trackers of the run (none without ``runs``)."""
+    from ..registry import is_caf
+
+    out: dict[str, dict[str, Path]] = {}
+    if runs is None:
+        return out
+    for c in report.columns:
+        if c.kind is ColumnKind.RUN and is_caf(c.name):
+            found = sorted(c.folder.glob("*.frames.csv"))
+            out[c.name] = {p.name[: -len(".frames.csv")]: p for p in found if not p.name.startswith(".")}
+    return out
+
+
+def fusion_notes(report: Report, runs: str | os.PathLike | None, fusion_seqs: Seq[str]) -> list[str]:
+    """What the fusion-weight plots of ``fusion_seqs`` cannot show, one line each: a sequence
+    that is not in the run (with the sequences whose CAF logs it has), a CAF tracker without a
+    log of a sequence, or a report without CAF trackers of a run."""
+    logs = caf_logs(report, runs)
+    if not logs:
+        return ["no CAF tracker of a run folder in this report: no per-frame logs"]
+    have = sorted({s for per in logs.values() for s in per})
+    listed = ", ".join(have) if have else "none"
+    notes = []
+    for s in fusion_seqs:
+        if not any(s in per for per in logs.values()):
+            where = "is not a sequence of this run" if s not in report.sequences else "has no CAF per-frame log"
+            notes.append(f"{s} {where} (CAF per-frame logs in the run: {listed})")
+            continue
+        notes += [f"{t} {s}: no per-frame log" for t, per in logs.items() if s not in per]
+    return notes
 
 
 def write_report(
@@ -308,7 +376,7 @@ def write_report(
         f"{len(report.sequences)} sequences: {', '.join(report.sequences)}. "
         "Scored with the OTB toolkit v1.0 rules; cells are `score/rank`, the best in bold."
     )
-    md.append("")
+    md += ["", report.versions_line(), ""]
     for note in report.notes:
         md.append(f"- note: {note}")
     if report.notes:
@@ -360,24 +428,17 @@ def write_report(
     if fusion_seqs:
         from ..io.fusion_plot import plot_fusion_weights
         from ..io.track_log import read_track_log
-        from ..registry import is_caf
 
         md += ["## Fusion weights (Fig. 7 style)", ""]
-        made = 0
+        logs = caf_logs(report, runs)
+        md += [f"- {line}" for line in fusion_notes(report, runs, fusion_seqs)]
         for c in report.columns:
-            if c.kind is not ColumnKind.RUN or runs is None or not is_caf(c.name):
-                continue
             for s in fusion_seqs:
-                p = JobFiles.of(runs, c.name, s, 0).log
-                if not p.is_file():
-                    md.append(f"- {c.name} {s}: no per-frame log")
-                    continue
-                fname = fusion_file(c.name, s)
-                plot_fusion_weights(read_track_log(p), out / fname, title=f"{c.name}: fusion weights, {s}")
-                md.append(f"![fusion {c.name} {s}]({fname})")
-                made += 1
-        if not made:
-            md.append("- no CAF per-frame logs for the chosen sequences")
+                if s in logs.get(c.name, {}):
+                    fname = fusion_file(c.name, s)
+                    plot_fusion_weights(read_track_log(logs[c.name][s]), out / fname,
+                                        title=f"{c.name}: fusion weights, {s}")
+                    md.append(f"![fusion {c.name} {s}]({fname})")
         md.append("")
     atomic_write_text(out / "report.md", "\n".join(md) + "\n", mkdir=True)
     return out / "report.md"

@@ -70,7 +70,16 @@ from .job_record import (
     tracker_fingerprint,
     write_record,
 )
-from .layout import JobFiles, append_error, check_root, check_writable, job_dir, write_manifest
+from .layout import (
+    JobFiles,
+    append_error,
+    check_root,
+    check_sequence_name,
+    check_writable,
+    job_dir,
+    tracker_folder,
+    write_manifest,
+)
 
 EXECUTORS = ("local", "dask")
 
@@ -359,7 +368,7 @@ def run_benchmark(
     """
     from ..registry import check_names
 
-    trackers = check_names(trackers)
+    trackers = list(dict.fromkeys(check_names(trackers)))  # a tracker named twice runs once
     if executor not in EXECUTORS:
         raise CaftrackError(f"unknown executor {executor!r}; valid: {', '.join(EXECUTORS)}")
     if seeds < 1:
@@ -370,6 +379,17 @@ def run_benchmark(
         raise CaftrackError("--workers must be at least 1")
     if not sequences:
         raise DatasetError("no sequences to run")
+    names = [s.name for s in sequences]
+    twice = sorted({n for n in names if names.count(n) > 1})
+    if twice:
+        raise DatasetError(f"two sequences named {twice[0]}: their files would be the same")
+    for n in names:  # a sequence's name becomes its files' names: refuse a path before writing anything
+        check_sequence_name(n)
+    folders: dict[str, str] = {}
+    for t in trackers:
+        other = folders.setdefault(tracker_folder(t), t)
+        if other != t:
+            raise CaftrackError(f"trackers {other} and {t} would share the folder {tracker_folder(t)}")
     runs = Path(runs)
     meta = dict(meta or {})
     check_writable(runs)

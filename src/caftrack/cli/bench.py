@@ -36,10 +36,11 @@ def bench(root, subset, trackers, runs, seeds, workers, executor, scheduler, att
     """Run TRACKERS on the SUBSET of ROOT into OUT; rerunning resumes (finished jobs are skipped)."""
     from ..bench.datasets import load_otb
     from ..bench.runner import run_benchmark
-    from ..io.otb import available_targets, resolve_attributes
+    from ..io.otb import available_targets, canonical_target, resolve_attributes
     from ..registry import check_names, split_top_level
 
-    names = check_names(split_top_level(trackers))
+    given = split_top_level(trackers)
+    names = _once("--trackers", given, check_names(given))
     if not names:
         raise CaftrackError("--trackers names no tracker")
     if scheduler and executor != "dask":
@@ -50,6 +51,10 @@ def bench(root, subset, trackers, runs, seeds, workers, executor, scheduler, att
         if skipped and found:
             click.echo(f"--subset available: {len(found)} sequence(s); skipped {len(skipped)} folder(s) of {root}: "
                        + "; ".join(f"{d} ({why})" for d, why in skipped.items()), err=True)
+    key = subset.strip()
+    if key not in ("available", "otb2013", "otb100"):
+        entries = [e for e in key.split(",") if e.strip()]
+        subset = ",".join(_once("--subset", entries, [canonical_target(e) for e in entries]))
     sequences = load_otb(root, subset, attributes=attrs, annotations=annotations)
     meta = {
         "root": str(Path(root).resolve()),
@@ -69,3 +74,16 @@ def bench(root, subset, trackers, runs, seeds, workers, executor, scheduler, att
         # a CaftrackError: the CLI prints this one line and exits with status 2
         raise CaftrackError(f"{len(summary.failed)} of {summary.total} jobs failed; "
                             f"tracebacks in {Path(runs) / 'errors.log'}")
+
+
+def _once(option: str, given: list[str], canonical: list[str]) -> list[str]:
+    """``canonical`` (the canonical names of the ``given`` entries of ``option``) without
+    repeats, the first kept; a note on stderr names each entry that repeats an earlier one."""
+    seen: dict[str, str] = {}
+    for g, c in zip(given, canonical):
+        if c in seen:
+            same = f" (the same as {seen[c]!r})" if seen[c].strip() != g.strip() else ""
+            click.echo(f"note: {option}: {g.strip()!r} is named again{same}; it runs once", err=True)
+        else:
+            seen[c] = g.strip()
+    return list(seen)

@@ -27,10 +27,15 @@ import click
 def report(runs, published, annotations, root, out, fusion_seqs, no_plots, no_html):
     """Score RUNS (plus --published trackers on the same sequences) and write OUT/report.md and
     OUT/index.html (a self-contained page: plots, tables, thumbnails, fusion weights)."""
-    from ..bench.report import build_report, write_report
+    from ..bench.report import build_report, fusion_notes, write_report
 
     rep = build_report(runs, published=published, annotations=annotations, root=root)
-    seqs = [s.strip() for s in fusion_seqs.split(",") if s.strip()]
+    seqs = list(dict.fromkeys(s.strip() for s in fusion_seqs.split(",") if s.strip()))
+    for note in fusion_notes(rep, runs, seqs) if seqs else []:
+        click.echo(f"note: --fusion-seqs: {note}", err=True)
+    warning = rep.versions_warning()
+    if warning:
+        click.echo(f"warning: {warning}", err=True)
     path = write_report(rep, out, runs=runs, fusion_seqs=seqs, plots=not no_plots)
     click.echo(f"{len(rep.columns)} trackers on {len(rep.sequences)} sequences: {path}")
     if not no_html:

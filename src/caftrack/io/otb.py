@@ -150,7 +150,9 @@ def otb_names(subset: str | Iterable[str] = "otb2013", root: str | os.PathLike |
     ``"otb2013"``: the 51 OTB-2013 targets (order of ``otb2013.tsv``); ``"otb100"``: the 100
     OTB-100 targets (from ``attributes_otb100.tsv``); ``"available"``: the OTB-2013 and OTB-100
     targets whose folder exists under ``root``; otherwise a comma-separated string or a list
-    of names, returned as given (duplicates dropped).
+    of names, each made canonical (:func:`canonical_target`; duplicates dropped, the first kept).
+    A name is a folder of the sequences root: an entry that is a path (``/data/otb/Tiny``,
+    ``../x/Tiny``) raises :class:`DatasetError` saying which root and name to give instead.
     """
     if isinstance(subset, str):
         key = subset.strip()
@@ -168,10 +170,29 @@ def otb_names(subset: str | Iterable[str] = "otb2013", root: str | os.PathLike |
         items: list = key.split(",")
     else:
         items = list(subset)
-    names = [str(n).strip() for n in items if str(n).strip()]
+    names = [canonical_target(str(n)) for n in items if str(n).strip()]
     if not names:
         raise DatasetError(f"subset {subset!r} names no sequences")
     return list(dict.fromkeys(names))
+
+
+def canonical_target(name: str) -> str:
+    """The benchmark's name of subset entry ``name``: stripped, and ``<base>.<k>`` written
+    ``<base>-<k>`` where that is an OTB target (got10k's ``Jogging.1`` is ``Jogging-1``).
+
+    A sequence is named by its folder under the sequences root, never by a path: an entry holding
+    ``/`` or ``\\``, or ``.`` / ``..``, raises :class:`DatasetError` naming the root and the name to
+    give instead (nothing is read from, or written beside, a folder outside the root)."""
+    n = str(name).strip()
+    if "/" in n or "\\" in n or n in (".", ".."):
+        p = Path(n.replace("\\", "/"))
+        hint = (f": give its folder's parent as the root and its name in the subset (--root {p.parent} "
+                f"--subset {p.name})") if p.name not in ("", ".", "..") else ""
+        raise DatasetError(f"subset entry {n[:200]!r} is a path, not a sequence name{hint}")
+    m = _TARGET.match(n)
+    if m and "." in n[len(m["base"]):] and f"{m['base']}-{m['k']}" in set(known_targets()):
+        return f"{m['base']}-{m['k']}"
+    return n
 
 
 def known_targets() -> list[str]:
