@@ -10,6 +10,10 @@ logs): lines go to ``.<name>.partial`` next to the target, flushed after each wr
 killed run leaves what it had written there; :meth:`PartialFile.commit` moves it onto the target.
 Opening one is also the check that the target can be written: it fails at once, before any
 work, with an :class:`~caftrack.errors.OutputError` naming the path.
+
+:func:`check_distinct` is the check, before any output of a run is opened, that no two outputs
+(and no output and input) are one file, however spelt: through a symbolic link, ``./``, ``..``
+or a hard link.
 """
 
 from __future__ import annotations
@@ -18,7 +22,7 @@ import os
 import tempfile
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Iterator, TextIO
+from typing import Iterator, Mapping, TextIO
 
 from .errors import OutputError
 
@@ -56,6 +60,36 @@ def atomic_write_text(path: str | os.PathLike, text: str, *, mkdir: bool = False
         with open(tmp, "w", encoding="utf-8", newline="\n") as fh:
             fh.write(text)
     return path
+
+
+def _file_key(path: Path) -> tuple:
+    """What identifies the file ``path`` names: its device and inode when it exists, else the
+    real path (symbolic links and ``..`` resolved) it would be created at."""
+    try:
+        st = os.stat(path)
+        return ("inode", st.st_dev, st.st_ino)
+    except OSError:
+        return ("path", os.path.normcase(os.path.realpath(path)))
+
+
+def check_distinct(outputs: Mapping[str, str | os.PathLike | None],
+                   inputs: Mapping[str, str | os.PathLike | None] | None = None) -> None:
+    """Raise :class:`OutputError` when two of ``outputs`` (``{what: path}``, ``None`` = not asked
+    for), or an output and one of ``inputs``, are the same file, however the paths are spelt.
+    Call it before opening anything: then nothing has been written yet."""
+    seen: dict[tuple, tuple[str, str, bool]] = {}
+    items = [(w, p, True) for w, p in outputs.items() if p is not None]
+    items = [(w, p, False) for w, p in (inputs or {}).items() if p is not None] + items
+    for what, path, is_output in items:
+        key = _file_key(Path(path))
+        if key in seen:
+            other, other_path, other_is_output = seen[key]
+            if not other_is_output:
+                spelt = "" if str(other_path) == str(path) else f" ({other_path})"
+                raise OutputError(f"the {what} {path} is the {other}{spelt}: an output must not overwrite what is read")
+            where = str(path) if str(other_path) == str(path) else f"{other_path} and {path}"
+            raise OutputError(f"the {other} and the {what} are one file ({where}): give each output its own path")
+        seen[key] = (what, str(path), is_output)
 
 
 def _reason(exc: OSError) -> str:
@@ -128,6 +162,9 @@ class PartialFile:
         except OSError as exc:
             if not fh.closed:
                 fh.close()
+            if not self.partial.exists():  # never point at a file that is not there
+                raise OutputError(f"{self.what} {self.path} cannot be written ({_reason(exc)}): its partial file "
+                                  f"{self.partial} is gone") from None
             raise OutputError(f"{self.what} {self.path} cannot be written ({_reason(exc)}); its {self.lines} "
                               f"lines are kept in {self.partial}") from None
         return self.path

@@ -311,8 +311,8 @@ def versions() -> dict:
 def run_versions(manifest: Mapping[str, Any]) -> list[dict]:
     """The distinct :data:`VERSION_KEYS` versions a run folder's invocations ran with, oldest
     first (a manifest from before per-invocation versions gives its one top-level record)."""
-    records = [inv.get("versions") for inv in manifest.get("invocations", []) if isinstance(inv, dict)]
-    records = [r for r in records if isinstance(r, dict)] or (
+    found = [inv.get("versions") for inv in manifest.get("invocations", []) if isinstance(inv, dict)]
+    records: list[dict] = [r for r in found if isinstance(r, dict)] or (
         [manifest["versions"]] if isinstance(manifest.get("versions"), dict) else [])
     out: list[dict] = []
     for r in records:

@@ -8,9 +8,13 @@ as :mod:`caftrack.io.results` formats it), the per-frame CSV log (0-based,
 :mod:`caftrack.io.track_log`) and an annotated video (:mod:`caftrack.io.video`). Frames are
 ``uint8`` gray or **BGR**; boxes are 0-based ``(x, y, w, h)``.
 
-Every output path is checked (opened) before the first frame: an unwritable one fails at once.
-Boxes and log rows are written frame by frame (:class:`~caftrack.atomic.PartialFile`:
-``.<name>.partial`` beside the target, flushed) and moved onto the targets when the run ends.
+Every output path is checked before anything is opened (no two outputs, and no output and the
+source video, may be one file: :func:`~caftrack.atomic.check_distinct`) and then opened before
+the first frame: an unwritable one fails at once. Boxes and log rows are written frame by frame
+(:class:`~caftrack.atomic.PartialFile`: ``.<name>.partial`` beside the target, flushed), the video
+into ``.<name>.partial<suffix>`` (:class:`~caftrack.io.video.AnnotatedVideoWriter`), and all are
+moved onto their targets when the run ends, if it tracked a frame: an existing output is
+replaced only by a run that tracked at least one frame, and a killed run leaves it as it was.
 Errors before the first frame is tracked (empty source, bad box, wrong weights) are raised at
 once and nothing is written. A :class:`~caftrack.errors.CaftrackError` in the middle (a corrupt
 or truncated image, a frame of another size) stops the run cleanly: everything tracked so far is
@@ -29,7 +33,7 @@ from typing import Sequence
 
 import numpy as np
 
-from ..atomic import PartialFile
+from ..atomic import PartialFile, check_distinct
 from ..boxes import Box, iou_many, valid_ground_truth, validate_box
 from ..errors import BoxError, CaftrackError, FrameError, OutputError
 from ..interface import Tracker
@@ -120,6 +124,14 @@ def _open_outputs(results_path, log_path) -> dict[str, PartialFile]:
     return outputs
 
 
+def _inputs(source: FrameSource) -> dict[str, Path]:
+    """The files ``source`` reads (its video, or its image files), which no output may overwrite."""
+    files = getattr(source, "files", None)
+    if files is not None:
+        return {f"source's frame {i + 1}": Path(f) for i, f in enumerate(files)}
+    return {"source video": source.path} if source.path.is_file() else {}
+
+
 def run_tracker(
     tracker: Tracker,
     source: FrameSource,
@@ -154,6 +166,7 @@ def run_tracker(
             raise BoxError(f"no initial box: give --box x,y,w,h (source {source.name} has no ground truth)")
         box = source.init_box
     result = RunResult(name=source.name, ground_truth=source.ground_truth)
+    check_distinct({"results file": results_path, "log": log_path, "video": video_path}, _inputs(source))
     outputs = _open_outputs(results_path, log_path)
     video = None
     try:
@@ -212,13 +225,14 @@ def run_tracker(
             bar.close()
             result.wall_seconds = time.perf_counter() - t_start
     finally:
-        if video is not None:
-            video.close()
-            if video.frames_written:
-                result.outputs["video"] = Path(video_path)  # type: ignore[arg-type]
-            else:  # the init failed: no empty video left behind
-                Path(video_path).unlink(missing_ok=True)  # type: ignore[arg-type]
         failures = []
+        if video is not None:
+            try:
+                video.close()  # moved onto the target if a frame was written, else removed
+                if video.frames_written:
+                    result.outputs["video"] = video.path
+            except OutputError as exc:
+                failures.append(exc)
         for kind, f in outputs.items():
             if not result.rows:
                 f.abort()

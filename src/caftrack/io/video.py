@@ -7,6 +7,12 @@ green; the fusion-weight bars follow the paper's Fig. 7 / :mod:`caftrack.io.fusi
 (gray-image model light gray here, since black would vanish on a dark frame; gradient-image
 model blue; caf-plus's correlation filter red and colour model green).
 
+The frames go into a hidden ``.<name>.partial<suffix>`` beside the target (``.cardark.mp4.partial.mp4``:
+OpenCV picks the container from the suffix) and :meth:`AnnotatedVideoWriter.close` moves it onto the
+target once at least one frame was written, so an existing video is replaced only by a run that
+wrote a frame, and a killed run leaves the old video as it was (and its own frames in the
+partial file).
+
 Usage::
 
     with AnnotatedVideoWriter("out.mp4", fps=30, frame_size=(360, 240)) as vw:
@@ -16,13 +22,14 @@ Usage::
 from __future__ import annotations
 
 import math
+import os
 from pathlib import Path
 from typing import Sequence
 
 import cv2
 import numpy as np
 
-from ..errors import FrameError
+from ..errors import FrameError, OutputError
 
 #: file suffix -> fourcc
 FOURCCS = {".mp4": "mp4v", ".m4v": "mp4v", ".mov": "mp4v", ".avi": "MJPG"}
@@ -72,7 +79,9 @@ class AnnotatedVideoWriter:
     ``frame_size`` is ``(width, height)`` (OpenCV's order, not numpy's ``(H, W)``). Opening a
     writer that OpenCV cannot open, an unknown suffix, or writing a frame of another size
     raises :class:`FrameError`. Use as a context manager (closes on errors too, so the frames
-    written so far make a playable file); ``frames_written`` counts them.
+    written so far make a playable file); ``frames_written`` counts them. Frames are written to
+    :attr:`partial` (``.<name>.partial<suffix>`` beside ``path``); :meth:`close` moves it onto
+    ``path`` when a frame was written and removes it otherwise, leaving an existing ``path`` alone.
     """
 
     def __init__(self, path: str | Path, fps: float, frame_size: tuple[int, int]) -> None:
@@ -89,16 +98,21 @@ class AnnotatedVideoWriter:
         self.fps = fps
         self.frame_size = (w, h)
         self.frames_written = 0
+        #: where the frames go until :meth:`close` (same suffix: OpenCV picks the container by it)
+        self.partial = self.path.with_name(f".{self.path.name}.partial{self.path.suffix}")
+        self._writer: cv2.VideoWriter | None = None
+        if self.path.is_dir():
+            raise FrameError(f"video {self.path} cannot be written: it is a folder")
         try:
             self.path.parent.mkdir(parents=True, exist_ok=True)
         except OSError as exc:
             raise FrameError(f"video {self.path} cannot be opened for writing: {exc.strerror or exc}") from None
-        writer = cv2.VideoWriter(str(self.path), cv2.VideoWriter.fourcc(*FOURCCS[suffix]), fps, (w, h), True)
-        self._writer: cv2.VideoWriter | None = writer
+        writer = cv2.VideoWriter(str(self.partial), cv2.VideoWriter.fourcc(*FOURCCS[suffix]), fps, (w, h), True)
         if not writer.isOpened():
             writer.release()
-            self._writer = None
+            self.partial.unlink(missing_ok=True)
             raise FrameError(f"video {self.path} cannot be opened for writing (fourcc {FOURCCS[suffix]})")
+        self._writer = writer
 
     def annotate(
         self,
@@ -174,9 +188,21 @@ class AnnotatedVideoWriter:
         self.frames_written += 1
 
     def close(self) -> None:
-        if self._writer is not None:
-            self._writer.release()
-            self._writer = None
+        """Finish the file: move :attr:`partial` onto :attr:`path` if a frame was written (an
+        :class:`OutputError` naming the partial file if that fails), else remove it. Idempotent."""
+        if self._writer is None:
+            return
+        self._writer.release()
+        self._writer = None
+        if not self.frames_written:
+            self.partial.unlink(missing_ok=True)
+            return
+        try:
+            os.chmod(self.partial, 0o644)
+            os.replace(self.partial, self.path)
+        except OSError as exc:
+            kept = f"; its {self.frames_written} frames are in {self.partial}" if self.partial.exists() else ""
+            raise OutputError(f"video {self.path} cannot be written ({exc.strerror or exc}){kept}") from None
 
     def __enter__(self) -> "AnnotatedVideoWriter":
         return self
@@ -184,8 +210,10 @@ class AnnotatedVideoWriter:
     def __exit__(self, *exc) -> None:
         self.close()
 
-    def __del__(self) -> None:  # pragma: no cover - safety net
+    def __del__(self) -> None:  # pragma: no cover - safety net: release, keep the partial file
         try:
-            self.close()
+            if self._writer is not None:
+                self._writer.release()
+                self._writer = None
         except Exception:
             pass
