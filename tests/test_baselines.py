@@ -54,3 +54,136 @@ def test_lost_keeps_last_box():
 def test_unknown_kind():
     with pytest.raises(CaftrackError, match="valid: tld"):
         OpenCVTracker("nope")
+
+
+# ----------------------------------------------------------------------------- issue 16 cases 3, 4, 9
+
+_SIZES = r"""
+import json, sys
+import cv2
+from caftrack.baselines.opencv import KINDS, MIN_BOX, OpenCVTracker
+from caftrack.errors import BoxError, CaftrackError
+
+clip = sys.argv[1]
+frames = [cv2.imread(f"{clip}/img/{i:04d}.jpg") for i in range(1, 4)]
+H, W = frames[0].shape[:2]
+out = {}
+for kind in sorted(KINDS):
+    w, h = MIN_BOX[kind]
+    where = [(150, 100)] if kind == "tld" else [(150, 100), (0, 0), (W - w, H - h)]  # tld: slow on tiny boxes
+    boxes = [(x, y, w, h) for x, y in where] + [(W - w - 1, 100, w, 40), (100, H - h, 40, h)]
+    ran = []
+    for b in boxes:
+        t = OpenCVTracker(kind)
+        n = sum(1 for _ in t.track(frames, b))
+        ran.append(n)
+    refused = []
+    below = [(150, 100, w - 1, h), (150, 100, w, h - 1), (W - w + 1, H - h, w, h)] if w > 1 else [(W - 0.4, 5, 10, 10)]
+    for b in below:
+        try:
+            OpenCVTracker(kind).init(frames[0], b)
+            refused.append("accepted")
+        except BoxError as exc:
+            refused.append(str(exc))
+    out[kind] = {"ran": ran, "refused": refused}
+print(json.dumps(out))
+"""
+
+
+def test_each_kind_runs_at_its_smallest_box_and_refuses_smaller_without_hanging():
+    """Case 3 (MIL and OAB spun for ever in init on a box of 4 px or less) and case 4 (cv2.error
+    on tiny or border boxes): at its MIN_BOX, in the middle and against every border, each kind
+    tracks; a pixel less is a one-line BoxError. Run in a subprocess so that a hang fails the test."""
+    import json
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    clip = Path(__file__).resolve().parents[1] / "data" / "clips" / "CarDark-100"
+    proc = subprocess.run([sys.executable, "-c", _SIZES, str(clip)], capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    out = json.loads(proc.stdout.splitlines()[-1])
+    assert sorted(out) == sorted(KINDS)
+    for kind, r in out.items():
+        assert all(n == 3 for n in r["ran"]), (kind, r)
+        for msg in r["refused"]:
+            assert msg != "accepted" and msg.startswith(f"opencv-{kind} needs a box of at least") and "\n" not in msg
+
+
+@pytest.mark.parametrize("kind, box", [
+    ("csrt", (0, 0, 1, 1)), ("csrt", (10, 10, 0.4, 0.4)), ("csrt", (319.5, 0, 10, 10)), ("mosse", (50, 50, 1, 1)),
+    ("csrt", (318, 238, 2, 2)),
+])
+def test_tiny_and_border_boxes_are_box_errors_through_the_python_api(kind, box):
+    frame = np.full((240, 320, 3), 90, np.uint8)
+    frame[::7] = 200
+    from caftrack.errors import BoxError
+
+    with pytest.raises(BoxError, match=f"opencv-{kind} needs a box of at least"):
+        OpenCVTracker(kind).init(frame, box)
+
+
+def test_a_box_reaching_past_the_frame_is_clipped_not_an_opencv_error():
+    seq = list(frames(n=4, seed=1, step=(2.0, 1.0)))  # 120x90 frames
+    for kind in ("csrt", "tld", "kcf"):
+        results = list(OpenCVTracker(kind).track([f for f, _ in seq], (100.0, 70.0, 40.0, 40.0)))
+        assert len(results) == 4  # OpenCV got the 20x20 part inside the frame
+
+
+def test_an_opencv_error_in_update_is_a_one_line_caftrack_error():
+    import cv2
+
+    seq = list(frames(n=2, seed=1))
+    t = OpenCVTracker("kcf")
+    t.init(seq[0][0], seq[0][1])
+
+    class Broken:
+        def update(self, img):
+            raise cv2.error("OpenCV(5.1.0) /io/x.cpp:1: error: (-215:Assertion failed) !_src.empty() in function 'f'\n")
+
+    t._impl = Broken()
+    with pytest.raises(CaftrackError, match=r"opencv-kcf failed to update .*\(-215:Assertion failed\)") as info:
+        t.update(seq[1][0])
+    assert "\n" not in str(info.value) and not isinstance(info.value, cv2.error)
+
+
+@pytest.mark.parametrize("kind", ["kcf", "csrt", "mil"])
+def test_a_change_of_frame_size_is_refused_as_caf_refuses_it(kind):
+    from caftrack.errors import FrameError
+
+    seq = list(frames(n=2, seed=1))  # 120x90
+    t = OpenCVTracker(kind)
+    t.init(seq[0][0], seq[0][1])
+    with pytest.raises(FrameError, match="^frame size changed from 120x90 to 100x90$"):
+        t.update(seq[1][0][:, :100])
+
+
+def _cli(args, timeout=120):
+    import subprocess
+    import sys
+
+    code = "import sys; from caftrack.cli import main; sys.exit(main(sys.argv[1:]))"
+    return subprocess.run([sys.executable, "-c", code, *map(str, args)], capture_output=True, text=True,
+                          timeout=timeout)
+
+
+@pytest.mark.parametrize("kind", ["mil", "boosting"])
+def test_track_and_bench_refuse_a_4px_box_for_haar_trackers_instead_of_hanging(kind, tmp_path):
+    from pathlib import Path
+
+    from synthetic import write_dataset
+
+    clip = Path(__file__).resolve().parents[1] / "data" / "clips" / "CarDark-100"
+    proc = _cli(["track", clip, "--tracker", f"opencv-{kind}", "--box", "100,100,4,4", "--frames", 3])
+    err = [ln for ln in proc.stderr.splitlines() if ln.strip()]
+    assert proc.returncode == 2 and len(err) == 1
+    assert err[0] == (f"caftrack: error: opencv-{kind} needs a box of at least 5x5 pixels inside the frame; "
+                      f"box (100.0, 100.0, 4.0, 4.0) covers 4x4 (OpenCV's {kind} cannot start on it)")
+
+    root = write_dataset(tmp_path / "data", n_frames=4, names=["SynA"])
+    gt = root / "SynA" / "groundtruth_rect.txt"
+    gt.write_text("".join(f"{20 + i},20,4,4\n" for i in range(4)))  # a 4x4 target
+    proc = _cli(["bench", "--root", root, "--subset", "SynA", "--trackers", f"opencv-{kind}", "--out",
+                 tmp_path / "runs", "--no-progress"])
+    assert proc.returncode == 2 and "1 of 1 jobs failed" in proc.stderr
+    assert f"opencv-{kind} needs a box of at least 5x5" in (tmp_path / "runs" / "errors.log").read_text()

@@ -18,9 +18,31 @@ published OTB results are in ``results/CSK``.
 
 Boxes: caftrack boxes are 0-based float ``(x, y, w, h)``; OpenCV's new-style trackers take and
 return integer ``cv::Rect`` (0-based too), legacy trackers ``cv::Rect2d``. We round to the nearest
-integer rectangle on init, and report OpenCV's box as floats. When OpenCV's ``update`` returns
-``ok=False`` (target lost) the previous box is kept and ``info["lost"] = True``; the tracker keeps
-being updated on later frames (some, e.g. TLD, re-detect).
+integer rectangle on init and clip it to the frame (:func:`to_cv_rect`: OpenCV's CSRT and TLD
+fail on a rectangle reaching past the frame), and report OpenCV's box as floats. When OpenCV's
+``update`` returns ``ok=False`` (target lost) the previous box is kept and ``info["lost"] = True``;
+the tracker keeps being updated on later frames (some, e.g. TLD, re-detect).
+
+**The smallest box each family takes** (:data:`MIN_BOX`, checked on that clipped rectangle; a
+smaller one is a one-line :class:`~caftrack.errors.BoxError`, never a hang or a ``cv2.error``).
+Measured with OpenCV 5.1.0 on the bundled clip, in the middle of the frame and against its
+borders (``tests/test_baselines.py`` runs every kind at its minimum and one pixel below):
+
+* ``mil`` and ``boosting`` draw random Haar features inside the box until one fits (two, or
+  four, equal rectangles of at least 9 px in all strictly inside it): on a box with 4 px or
+  fewer on a side no feature fits for most shapes (1 x n, 4 x 4, 3 x 5, 2 x 10 ...) and ``init``
+  loops for ever, so they take 5 x 5 and larger;
+* ``csrt`` fails (``cv2.error``, an empty patch) on a box 1 px wide or high, and on one 2 px wide
+  or high against the frame's right or bottom border: 3 x 3 and larger;
+* ``mosse`` fails (``cv2.error``, a 1-px FFT window) on a box 1 px wide or high: 2 x 2 and larger;
+* ``kcf``, ``csk``, ``medianflow`` and ``tld`` run on any box of at least 1 x 1; TLD slowly on
+  tiny ones, since its detector then scans very many windows (measured on the 320 x 240 clip,
+  seconds a frame: 1 x 1 2.2, 2 x 2 0.4, 5 x 5 0.05 in the middle; 3 x 3 0.9, 8 x 8 0.1 in a
+  corner), but it does not hang.
+
+Any ``cv2.error`` raised by OpenCV in ``init`` or ``update`` all the same comes out as a one-line
+:class:`~caftrack.errors.CaftrackError` naming the tracker. A frame whose size differs from the
+first one is refused with a :class:`~caftrack.errors.FrameError`, as CAF refuses it.
 
 Frames may be gray ``(H, W)`` or BGR ``(H, W, 3)``; all OpenCV trackers here get a 3-channel BGR
 frame (gray is replicated, which is lossless for those that convert back to gray internally).
@@ -28,12 +50,13 @@ frame (gray is replicated, which is lossless for those that convert back to gray
 
 from __future__ import annotations
 
+import re
 from typing import Any, Callable
 
 import numpy as np
 
 from ..boxes import Box, validate_box
-from ..errors import CaftrackError, FrameError
+from ..errors import BoxError, CaftrackError, FrameError
 from ..interface import Tracker, TrackResult
 
 
@@ -99,6 +122,16 @@ KINDS: dict[str, tuple[Callable, bool, str]] = {
 #: filter is trained on frame 1 and detection starts on frame 2, as in the KCF/CSK papers.
 PRIME_ON_FIRST_FRAME = frozenset({"kcf", "csk", "mosse"})
 
+#: kind -> the smallest box ``(w, h)`` in whole pixels, inside the frame, that OpenCV's tracker
+#: takes (module docstring: measured; smaller boxes hang in ``init`` or raise ``cv2.error``)
+MIN_BOX: dict[str, tuple[int, int]] = {
+    "mil": (5, 5), "boosting": (5, 5),  # random Haar features: no feature fits a smaller box
+    "csrt": (3, 3),  # a 1-px box, or a 2-px one at the right or bottom border: an empty patch
+    "mosse": (2, 2),  # a 1-px wide or high box: a 1-px FFT window
+    "kcf": (1, 1), "csk": (1, 1), "medianflow": (1, 1), "tld": (1, 1),  # tld: slowly on tiny boxes
+}
+
+
 def _as_bgr(frame: np.ndarray) -> np.ndarray:
     frame = np.asarray(frame)
     if frame.dtype != np.uint8:
@@ -112,10 +145,24 @@ def _as_bgr(frame: np.ndarray) -> np.ndarray:
     raise FrameError(f"frames must be (H, W) gray or (H, W, 3) BGR, got shape {frame.shape}")
 
 
-def to_cv_rect(box: Box) -> tuple[int, int, int, int]:
-    """0-based float box -> OpenCV integer rect (rounded, at least 1x1)."""
+def to_cv_rect(box: Box, frame_shape: tuple[int, ...] | None = None) -> tuple[int, int, int, int]:
+    """0-based float box -> OpenCV integer rect: rounded (at least 1x1) and, given the frame's
+    shape, clipped to the frame (its width or height is then 0 when nothing of it is inside)."""
     x, y, w, h = box
-    return (int(round(x)), int(round(y)), max(1, int(round(w))), max(1, int(round(h))))
+    rx, ry, rw, rh = int(round(x)), int(round(y)), max(1, int(round(w))), max(1, int(round(h)))
+    if frame_shape is None:
+        return rx, ry, rw, rh
+    fh, fw = int(frame_shape[0]), int(frame_shape[1])
+    x0, y0 = min(max(rx, 0), fw), min(max(ry, 0), fh)
+    x1, y1 = max(min(rx + rw, fw), x0), max(min(ry + rh, fh), y0)
+    return x0, y0, x1 - x0, y1 - y0
+
+
+def _one_line(exc: Exception) -> str:
+    """OpenCV's multi-line ``cv2.error`` text as one short line (its ``error: (...)`` part)."""
+    text = " ".join(str(exc).split())
+    m = re.search(r"error: (\(.*)$", text)
+    return (m.group(1) if m else text)[:300]
 
 
 class OpenCVTracker(Tracker):
@@ -137,31 +184,52 @@ class OpenCVTracker(Tracker):
         self._impl: Any = None  # the cv2 tracker object, made by init
         self._legacy = KINDS[kind][1]
         self._box: Box | None = None
+        self._frame_shape: tuple[int, ...] = ()
 
     def init(self, frame: np.ndarray, box: Box) -> None:
         img = _as_bgr(frame)
         b = validate_box(box, img.shape)
+        rect = to_cv_rect(b, img.shape)
+        mw, mh = MIN_BOX[self.kind]
+        if rect[2] < mw or rect[3] < mh:
+            raise BoxError(f"{self.name} needs a box of at least {mw}x{mh} pixels inside the frame; box {b} "
+                           f"covers {rect[2]}x{rect[3]} (OpenCV's {self.kind} cannot start on it)")
         cv2 = _cv2()
         # MIL, OAB and TLD draw samples from OpenCV's (per-thread) RNG: seed it so a run is
         # reproducible. Byte-identical results also need cv2.setNumThreads(1) (the runner does).
         cv2.setRNGSeed(self.seed)
-        self._impl = KINDS[self.kind][0](cv2)
-        rect = to_cv_rect(b)
-        if self._legacy:
-            ok = self._impl.init(img, tuple(float(v) for v in rect))
-            if ok is False:
-                raise CaftrackError(f"OpenCV {self.kind} could not initialise on box {b}")
-        else:
-            self._impl.init(img, rect)
-        if self.kind in PRIME_ON_FIRST_FRAME:
-            self._impl.update(img)
+        self._impl = None
+        self._frame_shape = img.shape[:2]
+        try:
+            impl = KINDS[self.kind][0](cv2)
+            if self._legacy:
+                ok = impl.init(img, tuple(float(v) for v in rect))
+                if ok is False:
+                    raise CaftrackError(f"OpenCV {self.kind} could not initialise on box {b}")
+            else:
+                impl.init(img, rect)
+            if self.kind in PRIME_ON_FIRST_FRAME:
+                impl.update(img)
+        except cv2.error as exc:
+            raise CaftrackError(f"{self.name} cannot start on box {b} ({rect[2]}x{rect[3]} px at "
+                                f"{rect[0]},{rect[1]}): OpenCV error {_one_line(exc)}") from None
+        self._impl = impl
         self._box = b
 
     def update(self, frame: np.ndarray) -> TrackResult:
         if self._impl is None or self._box is None:
             raise CaftrackError("update() called before init()")
         img = _as_bgr(frame)
-        ok, rect = self._impl.update(img)
+        shape = img.shape[:2]
+        if shape != self._frame_shape:
+            raise FrameError(f"frame size changed from {self._frame_shape[1]}x{self._frame_shape[0]} "
+                             f"to {shape[1]}x{shape[0]}")
+        cv2 = _cv2()
+        try:
+            ok, rect = self._impl.update(img)
+        except cv2.error as exc:
+            raise CaftrackError(f"{self.name} failed to update from box {self._box}: OpenCV error "
+                                f"{_one_line(exc)}") from None
         out = tuple(float(v) for v in rect) if ok else ()
         if ok and len(out) == 4 and out[2] > 0 and out[3] > 0 and all(np.isfinite(out)):
             self._box = (out[0], out[1], out[2], out[3])
