@@ -9,6 +9,11 @@ the mean over the sequences for each seed, then the mean and the sample std over
 all sequences, on the tuning split (the 13 that are not vehicle sequences) and on the four
 vehicle sequences (Car4, CarDark, CarScale, Suv), which no setting was tuned on. Markdown on
 stdout. ``--labels`` maps a tracker name to a label (``name<TAB>label`` lines).
+
+Every tracker is scored on the same sequences: those of ``--root`` that each of them has results
+for with every seed. When some are missing (a run on a subset, an unfinished run) the table is of
+the rest and a note on stderr names what is left out; a run with no sequence in common, an unknown
+tracker or a missing folder is a one-line error (exit status 2).
 """
 
 from __future__ import annotations
@@ -23,8 +28,10 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "src"))
 
 from caftrack.bench.datasets import load_otb  # noqa: E402
+from caftrack.bench.formats import find_results_file  # noqa: E402
 from caftrack.bench.layout import job_dir, list_seeds, run_trackers  # noqa: E402
 from caftrack.bench.scoring import score_folder  # noqa: E402
+from caftrack.errors import CaftrackError, DatasetError  # noqa: E402
 from caftrack.registry import split_top_level  # noqa: E402
 
 VEHICLES = ("Car4", "CarDark", "CarScale", "Suv")
@@ -36,13 +43,26 @@ def seed_scores(runs: Path, tracker: str, gt: dict) -> list:
 
 
 def seed_means(per_seed: list, names: list[str]) -> np.ndarray:
-    """``(seeds, 2)`` mean AUC and P@20 over ``names`` for each seed."""
+    """``(seeds, 2)`` mean AUC and P@20 over ``names`` for each seed (``(0, 2)`` without names)."""
+    if not names:
+        return np.zeros((0, 2))
     return np.asarray([[np.mean([ts.sequences[n].auc for n in names]),
                         np.mean([ts.sequences[n].precision20 for n in names])] for ts in per_seed])
 
 
 def cell(v: np.ndarray, j: int) -> str:
+    if v.size == 0 or not np.isfinite(v[:, j]).all():
+        return "-"
     return f"{v[:, j].mean():.3f} ± {v[:, j].std(ddof=1) if len(v) > 1 else 0:.3f}"
+
+
+def covered(found: dict, names: list[str], sequences: list[str]) -> tuple[list[str], dict[str, list[str]]]:
+    """The sequences every tracker of ``names`` has results for with each of its seeds, and per
+    tracker the ones it lacks."""
+    lacks = {t: [n for n in sequences
+                 if not all(find_results_file(job_dir(found[t], t, k), n) for k in list_seeds(found[t], t))]
+             for t in names}
+    return [n for n in sequences if not any(n in miss for miss in lacks.values())], lacks
 
 
 def per_sequence(found: dict, names: list[str], gt: dict, labels: dict) -> None:
@@ -59,7 +79,7 @@ def per_sequence(found: dict, names: list[str], gt: dict, labels: dict) -> None:
         print(f"| {n} | {split} | " + " | ".join(f"{cells[t][n][0]:.3f} / {cells[t][n][1]:.3f}" for t in names) + " |")
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("runs", nargs="+", type=Path)
     ap.add_argument("--root", required=True, type=Path)
@@ -67,12 +87,20 @@ def main() -> None:
     ap.add_argument("--labels", type=Path, default=None)
     ap.add_argument("--per-sequence", action="store_true",
                     help="instead: one row per sequence, mean AUC / P@20 over the seeds for each tracker")
-    args = ap.parse_args()
+    args = ap.parse_args(argv)
+    try:
+        table(args)
+    except CaftrackError as exc:
+        print(f"ablation_table: error: {exc}", file=sys.stderr)
+        return 2
+    return 0
+
+
+def table(args: argparse.Namespace) -> None:
+    for r in args.runs:
+        if not r.is_dir():
+            raise DatasetError(f"run folder {r} not found")
     seqs = {s.name: s for s in load_otb(args.root, "available")}
-    gt = {n: s.ground_truth for n, s in seqs.items()}
-    all_names = sorted(gt)
-    tune = [n for n in all_names if n not in VEHICLES]
-    veh = [n for n in all_names if n in VEHICLES]
     labels = {}
     if args.labels:
         for line in args.labels.read_text().splitlines():
@@ -81,6 +109,25 @@ def main() -> None:
                 labels[k] = v
     found = {t: r for r in args.runs for t in run_trackers(r)}
     names = split_top_level(args.trackers) if args.trackers else list(found)
+    unknown = [t for t in names if t not in found]
+    if unknown:
+        raise DatasetError(f"no results of {', '.join(unknown)} in {', '.join(map(str, args.runs))} "
+                           f"(trackers there: {', '.join(found) or 'none'})")
+    if not names:
+        raise DatasetError(f"no tracker results in {', '.join(map(str, args.runs))}")
+    common, lacks = covered(found, names, sorted(seqs))
+    if not common:
+        raise DatasetError(f"no sequence of {args.root} has results from every tracker (and seed) in "
+                           f"{', '.join(map(str, args.runs))}")
+    left_out = sorted(set(seqs) - set(common))
+    if left_out:
+        who = "; ".join(f"{t} lacks {', '.join(miss)}" for t, miss in lacks.items() if miss)
+        print(f"note: scored on {len(common)} of the {len(seqs)} sequences of {args.root}; left out "
+              f"{', '.join(left_out)} ({who})", file=sys.stderr)
+    gt = {n: seqs[n].ground_truth for n in common}
+    all_names = sorted(gt)
+    tune = [n for n in all_names if n not in VEHICLES]
+    veh = [n for n in all_names if n in VEHICLES]
     if args.per_sequence:
         per_sequence(found, names, gt, labels)
         return
@@ -95,4 +142,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

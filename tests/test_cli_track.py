@@ -110,7 +110,7 @@ def video_frames(path: Path) -> int:
 def test_outputs_are_written_with_the_right_conventions(stub, tmp_path, capfd):
     out, log, vid = tmp_path / "boxes.txt", tmp_path / "frames.csv", tmp_path / "v.mp4"
     code, so, err = run(["track", CLIP / "img", "--box", "10,20,30,40", "--out", out, "--log", log, "--video", vid,
-                         "--frames", 5, "--seed", 3, "--fusion", "gray", "--particles", 200], capfd)
+                         "--frames", 5, "--seed", 3, "--tracker", "caf", "--fusion", "gray", "--particles", 200], capfd)
     assert code == 0, err
     boxes_txt = out.read_text().splitlines()
     assert len(boxes_txt) == 5
@@ -253,8 +253,8 @@ def test_real_tracker_end_to_end(tmp_path, capfd):
     from caftrack.weights import shipped_weights_path
 
     out, log, vid = tmp_path / "b.txt", tmp_path / "f.csv", tmp_path / "v.mp4"
-    code, so, err = run(["track", CLIP, "--frames", 5, "--particles", 200, "--out", out, "--log", log,
-                         "--video", vid], capfd)
+    code, so, err = run(["track", CLIP, "--tracker", "caf", "--frames", 5, "--particles", 200, "--out", out,
+                         "--log", log, "--video", vid], capfd)
     assert code == 0, err
     res = read_boxes(out)
     assert res.shape == (5, 4) and np.isfinite(res).all()
@@ -269,7 +269,8 @@ def test_real_tracker_end_to_end(tmp_path, capfd):
     assert float(so.split("mean IoU ")[1][:5]) > 0.5
     weights = shutil.copy(shipped_weights_path(), tmp_path / "mine.safetensors")
     out2 = tmp_path / "b2.txt"
-    code, _, err = run(["track", CLIP, "--frames", 3, "--particles", 200, "--out", out2, "--weights", weights], capfd)
+    code, _, err = run(["track", CLIP, "--tracker", "caf", "--frames", 3, "--particles", 200, "--out", out2,
+                        "--weights", weights], capfd)
     assert code == 0, err
     assert out2.read_text().splitlines() == out.read_text().splitlines()[:3]
 
@@ -286,13 +287,18 @@ def test_demo_script_writes_its_four_outputs(tmp_path, monkeypatch, capfd):
     assert video_frames(d / "cardark.mp4") == 5
     png = (d / "cardark-fusion-weights.png").read_bytes()
     assert png[:4] == b"\x89PNG" and len(png) > 5000
-    assert "mean IoU" in so and "frames/s" in so
+    first, compared = [ln for ln in so.splitlines() if ln.startswith("CarDark")]
+    assert "caf-plus: mean IoU" in first and "frames/s" in first  # the recommended tracker by default
+    assert "caf (for comparison, nothing written): mean IoU" in compared  # and the paper's numbers too
+    rows = read_track_log(d / "cardark-frames.csv")
+    assert all(np.isfinite(r.weight_dcf) for r in rows[1:])  # caf-plus's correlation filter was in the fusion
 
 
 def test_demo_script_with_stand_in_tracker(tmp_path, monkeypatch, capfd):
-    import caftrack
+    from caftrack import registry
 
-    monkeypatch.setitem(vars(caftrack), "CAFTracker", StubTracker)  # not setattr: that would import caftrack.tracker
+    made = []
+    monkeypatch.setattr(registry, "make_tracker", lambda name, **kw: made.append(name) or StubTracker(name))
     monkeypatch.setattr(sys, "argv", ["demo.py", "--out", str(tmp_path / "d"), "--frames", "8"])
     with pytest.raises(SystemExit) as ei:
         runpy.run_path(str(ROOT / "examples" / "demo.py"), run_name="__main__")
@@ -305,6 +311,7 @@ def test_demo_script_with_stand_in_tracker(tmp_path, monkeypatch, capfd):
     png = (d / "cardark-fusion-weights.png").read_bytes()
     assert png[:4] == b"\x89PNG" and len(png) > 5000
     assert f"mean IoU {stub_mean_iou(8):.3f}" in so and "frames/s" in so
+    assert made == ["caf-plus", "caf"]  # the recommended tracker writes the outputs, the paper's is compared
 
 
 def test_mean_iou_skips_the_frames_the_scorer_skips():
@@ -332,3 +339,52 @@ def test_mean_iou_skips_the_frames_the_scorer_skips():
     np.testing.assert_array_equal(np.isfinite(mine), scored >= 0)
     np.testing.assert_array_equal(np.isfinite(mine), [True, True, False, False, False, False])
     np.testing.assert_allclose(mine[np.isfinite(mine)], scored[scored >= 0])
+
+
+def test_track_runs_the_recommended_tracker_by_default_and_caf_is_one_flag_away(stub, capfd):
+    """Issue 16 case 10: caf-plus, which the README recommends for tracking something, is the default."""
+    assert run(["track", CLIP, "--frames", 2], capfd)[0] == 0
+    assert run(["track", CLIP, "--frames", 2, "--tracker", "caf"], capfd)[0] == 0
+    assert [t.tracker_name for t in stub.made] == ["caf-plus", "caf"]
+    code, so, _ = run(["track", "--help"], capfd)
+    assert code == 0 and "caf-plus (the default" in " ".join(so.split()) and "--tracker caf" in so
+
+
+def test_one_network_fusion_asks_for_the_papers_tracker(stub, capfd):
+    code, _, err = run(["track", CLIP, "--frames", 2, "--fusion", "gray"], capfd)
+    assert code == 2 and "add --tracker caf" in one_line_error(err) and not stub.made
+    assert run(["track", CLIP, "--frames", 2, "--fusion", "gray", "--tracker", "caf"], capfd)[0] == 0
+
+
+@pytest.mark.parametrize("n_boxes, needle", [
+    (4, "has 4 boxes for 6 images: all 6 frames are tracked, frames 5-6 without ground truth "
+        "(the mean IoU covers frames 1-4)"),
+    (8, "has 8 boxes for 6 images: the 2 boxes after the last image are ignored"),
+])
+def test_ground_truth_without_one_box_per_image_is_a_warning(stub, tmp_path, capfd, n_boxes, needle):
+    """Issue 16 case 9: a folder with fewer (or more) ground-truth lines than images says so."""
+    seq = copy_clip(tmp_path, 8)
+    for i in (7, 8):
+        (seq / "img" / f"{i:04d}.jpg").unlink()
+    (seq / "groundtruth_rect.txt").write_text("\n".join(GT_LINES[:n_boxes]) + "\n")
+    out = tmp_path / "o.txt"
+    code, so, err = run(["track", seq, "--out", out], capfd)
+    assert code == 0 and len(read_boxes(out)) == 6
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert lines == [f"warning: {seq / 'groundtruth_rect.txt'} {needle}"]
+    assert f"mean IoU {stub_mean_iou(min(n_boxes, 6)):.3f}" in so
+
+
+def test_hidden_files_are_not_frames(stub, tmp_path, capfd):
+    """Issue 16 case 9: a dot-file (.hidden.jpg, macOS's ._0001.jpg) is not read as a frame."""
+    from caftrack.io.frames import open_source
+
+    seq = copy_clip(tmp_path, 5)
+    for name in (".hidden.jpg", "._0001.jpg"):
+        shutil.copy(seq / "img" / "0001.jpg", seq / "img" / name)
+    (seq / "img" / ".0000.png").write_bytes(b"not even an image")
+    assert [p.name for p in open_source(seq).files] == [f"{i:04d}.jpg" for i in range(1, 6)]
+    assert [p.name for p in open_source(seq / "img").files] == [f"{i:04d}.jpg" for i in range(1, 6)]
+    out = tmp_path / "o.txt"
+    code, _, err = run(["track", seq / "img", "--box", "10,10,20,20", "--out", out], capfd)
+    assert code == 0 and err.strip() == "" and len(read_boxes(out)) == 5

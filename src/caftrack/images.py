@@ -96,7 +96,13 @@ def natural_key(name: str) -> list:
     return [int(t) if t.isdigit() else t.lower() for t in re.split(r"(\d+)", name)]
 
 
+def is_image_name(name: str) -> bool:
+    """Whether a file called ``name`` counts as an image: an :data:`IMAGE_SUFFIXES` suffix (any
+    case), and not hidden (a dot-file such as ``.hidden.jpg`` or macOS's ``._0001.jpg`` is not a frame)."""
+    return not name.startswith(".") and Path(name).suffix.lower() in IMAGE_SUFFIXES
+
+
 def image_files(folder: str | Path) -> list[Path]:
-    """The image files (:data:`IMAGE_SUFFIXES`, any case) directly in ``folder``, in natural order."""
-    files = [f for f in Path(folder).iterdir() if f.is_file() and f.suffix.lower() in IMAGE_SUFFIXES]
+    """The image files (:func:`is_image_name`) directly in ``folder``, in natural order."""
+    files = [f for f in Path(folder).iterdir() if is_image_name(f.name) and f.is_file()]
     return sorted(files, key=lambda f: natural_key(f.name))

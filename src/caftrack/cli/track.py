@@ -1,5 +1,6 @@
-"""``caftrack track``: run a tracker (CAF by default, any registry name) over a folder of images,
-an OTB sequence or a video.
+"""``caftrack track``: run a tracker (``caf-plus``, the one the README recommends for tracking
+something, by default; any registry name with ``--tracker``, e.g. the paper's ``caf``) over a
+folder of images, an OTB sequence or a video.
 
 The loop itself is :func:`caftrack.io.run_loop.run_tracker` (shared with ``examples/demo.py``).
 """
@@ -11,6 +12,10 @@ from pathlib import Path
 import click
 
 from ..config import FUSIONS
+
+#: what ``caftrack track`` (and ``examples/demo.py``) runs without ``--tracker``: the tracker the
+#: README recommends for tracking something; the paper's is ``--tracker caf``
+DEFAULT_TRACKER = "caf-plus"
 
 
 @click.command("track")
@@ -31,20 +36,22 @@ from ..config import FUSIONS
 @click.option("--log", type=click.Path(dir_okay=False, path_type=Path), default=None,
               help="Per-frame CSV log (frame number, 0-based box x0,y0,w,h, confidence, the two fusion weights, "
                    "updated, seconds).")
-@click.option("--tracker", "tracker_name", default="caf", show_default=True,
-              help="Registry name: caf (the paper), caf-plus (recommended), caf-average, caf-gray, caf-gradient, "
-              "opencv-csrt, opencv-kcf, ... or a variant such as 'caf-plus[num_particles=300]'.")
+@click.option("--tracker", "tracker_name", default=DEFAULT_TRACKER, show_default=True,
+              help="Registry name: caf-plus (the default: the most robust tracker here), caf (the paper's "
+              "tracker: --tracker caf), caf-average, caf-gray, caf-gradient, opencv-csrt, opencv-kcf, ... or a "
+              "variant such as 'caf-plus[num_particles=300]'.")
 @click.option("--seed", type=int, default=None, help="Random seed (particles, negative samples). Default 0.")
 @click.option("--fusion", type=click.Choice(FUSIONS), default=None,
               help="adaptive = the paper's Eq. (5) (default); average = fixed 0.5/0.5; gray / gradient = one "
-                   "network only.")
+                   "network only (the paper's tracker: with --tracker caf).")
 @click.option("--weights", type=click.Path(dir_okay=False, path_type=Path), default=None,
               help="Network weights (.safetensors). Default: the weights shipped with caftrack.")
 @click.option("--particles", type=click.IntRange(min=2), default=None, help="Number of particles (paper: 1000).")
 @click.option("--frames", "max_frames", type=click.IntRange(min=1), default=None,
               help="Track only the first N frames.")
 def track(source, box_text, out, video, log, tracker_name, seed, fusion, weights, particles, max_frames):
-    """Track one target through SOURCE and write its boxes.
+    """Track one target through SOURCE and write its boxes, with caf-plus unless --tracker says
+    otherwise (--tracker caf: the paper's CAF).
 
     SOURCE is a folder of images (.jpg/.jpeg/.png/.bmp, natural order), an OTB sequence folder
     (img/ + groundtruth_rect.txt; the first ground-truth box is the default --box and the mean
@@ -64,6 +71,9 @@ def track(source, box_text, out, video, log, tracker_name, seed, fusion, weights
         seed = check_seed(seed, "--seed")
     if spec.family != "caf" and (fusion or weights or particles):
         raise ConfigError(f"--fusion, --weights and --particles apply to CAF trackers, not {spec.name}")
+    if fusion in ("gray", "gradient") and spec.entry.preset == "plus":
+        raise ConfigError(f"--fusion {fusion} (one network only) is a setting of the paper's tracker; {spec.name} "
+                          f"fuses four classifiers: add --tracker caf")
     box = None
     if box_text is not None:
         try:
@@ -71,6 +81,8 @@ def track(source, box_text, out, video, log, tracker_name, seed, fusion, weights
         except BoxError as exc:
             raise BoxError(f"--box: {exc}") from None
     src = open_source(source)
+    for warning in src.warnings:
+        click.echo(f"warning: {warning}", err=True)
     if box is None and src.init_box is None:
         raise BoxError(f"--box x,y,w,h is required: {source} is not an OTB sequence folder with ground truth")
 
@@ -95,7 +107,7 @@ def track(source, box_text, out, video, log, tracker_name, seed, fusion, weights
         raise result.error
 
 
-def make_tracker(name: str = "caf", **overrides):
+def make_tracker(name: str = DEFAULT_TRACKER, **overrides):
     """The tracker ``track`` runs: registry ``name`` with CAFConfig ``overrides`` (CAF) or only a
     ``seed`` (OpenCV).
 

@@ -136,6 +136,8 @@ class FrameSource:
     path: Path
     fps: float = DEFAULT_FPS
     ground_truth: np.ndarray | None = None
+    #: one-line warnings about the source that do not stop it (``caftrack track`` prints them)
+    warnings: tuple[str, ...] = ()
 
     def __init__(self, path: Path, name: str, ground_truth: np.ndarray | None = None) -> None:
         self.path = Path(path)
@@ -244,6 +246,15 @@ class VideoSource(FrameSource):
         return f"VideoSource({str(self.path)!r})"
 
 
+def _count_warning(gt_file: Path, n_boxes: int, n_images: int) -> str:
+    """The warning for an OTB-style folder whose ground truth does not have one box per image."""
+    if n_boxes < n_images:
+        return (f"{gt_file} has {n_boxes} boxes for {n_images} images: all {n_images} frames are tracked, "
+                f"frames {n_boxes + 1}-{n_images} without ground truth (the mean IoU covers frames 1-{n_boxes})")
+    return (f"{gt_file} has {n_boxes} boxes for {n_images} images: the {n_boxes - n_images} boxes after "
+            f"the last image are ignored")
+
+
 def open_source(source: str | Path) -> FrameSource:
     """Open ``source``: an image folder, an OTB sequence folder, or a video file.
 
@@ -254,7 +265,8 @@ def open_source(source: str | Path) -> FrameSource:
       300-770; Tiger1: from image 6), so the first frame and ``init_box`` belong together. Any
       other such folder: all of ``img/``, and if it holds a ``groundtruth_rect*.txt``
       (``groundtruth_rect.txt`` preferred), ``ground_truth`` is that file as 0-based boxes
-      and ``init_box`` its first row;
+      and ``init_box`` its first row (a file without one box per image gives a warning in
+      :attr:`FrameSource.warnings`);
     * any other folder: its ``.jpg/.jpeg/.png/.bmp`` files in natural order;
     * a file: a video opened with ``cv2.VideoCapture``.
 
@@ -278,8 +290,13 @@ def open_source(source: str | Path) -> FrameSource:
             if not files:
                 raise FrameError(f"OTB sequence folder {img_dir} holds no .jpg/.jpeg/.png/.bmp images")
             gt_file = otb.ground_truth_file(p)
-            return ImageFolderSource(p, files, name=p.name,
-                                     ground_truth=read_ground_truth(gt_file) if gt_file is not None else None)
+            if gt_file is None:
+                return ImageFolderSource(p, files, name=p.name)
+            boxes = read_ground_truth(gt_file)
+            src = ImageFolderSource(p, files, name=p.name, ground_truth=boxes)
+            if len(boxes) != len(files):
+                src.warnings = (_count_warning(gt_file, len(boxes), len(files)),)
+            return src
         files = image_files(p)
         if not files:
             raise FrameError(f"folder {p} holds no .jpg/.jpeg/.png/.bmp images")
