@@ -10,10 +10,11 @@ all sequences, on the tuning split (the 13 that are not vehicle sequences) and o
 vehicle sequences (Car4, CarDark, CarScale, Suv), which no setting was tuned on. Markdown on
 stdout. ``--labels`` maps a tracker name to a label (``name<TAB>label`` lines).
 
-Every tracker is scored on the same sequences: those of ``--root`` that each of them has results
-for with every seed. When some are missing (a run on a subset, an unfinished run) the table is of
-the rest and a note on stderr names what is left out; a run with no sequence in common, an unknown
-tracker or a missing folder is a one-line error (exit status 2).
+Every tracker is scored on the same sequences: those of the run folders that each of them has
+results for with every seed (ground truth from ``--root``). When some are missing (a run on a
+subset, an unfinished run) the table is of the rest and a note on stderr names what is left out;
+no sequence in common, an unknown tracker, a missing folder or sequence is a one-line error (exit
+status 2).
 """
 
 from __future__ import annotations
@@ -27,9 +28,9 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "src"))
 
-from caftrack.bench.datasets import load_otb  # noqa: E402
+from caftrack.bench.datasets import load_otb_sequence  # noqa: E402
 from caftrack.bench.formats import find_results_file  # noqa: E402
-from caftrack.bench.layout import job_dir, list_seeds, run_trackers  # noqa: E402
+from caftrack.bench.layout import job_dir, list_seeds, result_names, run_trackers  # noqa: E402
 from caftrack.bench.scoring import score_folder  # noqa: E402
 from caftrack.errors import CaftrackError, DatasetError  # noqa: E402
 from caftrack.registry import split_top_level  # noqa: E402
@@ -100,7 +101,6 @@ def table(args: argparse.Namespace) -> None:
     for r in args.runs:
         if not r.is_dir():
             raise DatasetError(f"run folder {r} not found")
-    seqs = {s.name: s for s in load_otb(args.root, "available")}
     labels = {}
     if args.labels:
         for line in args.labels.read_text().splitlines():
@@ -115,15 +115,16 @@ def table(args: argparse.Namespace) -> None:
                            f"(trackers there: {', '.join(found) or 'none'})")
     if not names:
         raise DatasetError(f"no tracker results in {', '.join(map(str, args.runs))}")
-    common, lacks = covered(found, names, sorted(seqs))
+    in_runs = sorted({n for t in names for k in list_seeds(found[t], t) for n in result_names(job_dir(found[t], t, k))})
+    common, lacks = covered(found, names, in_runs)
     if not common:
-        raise DatasetError(f"no sequence of {args.root} has results from every tracker (and seed) in "
-                           f"{', '.join(map(str, args.runs))}")
-    left_out = sorted(set(seqs) - set(common))
+        raise DatasetError(f"no sequence has results from every tracker (and seed) in {', '.join(map(str, args.runs))}")
+    left_out = [n for n in in_runs if n not in common]
     if left_out:
         who = "; ".join(f"{t} lacks {', '.join(miss)}" for t, miss in lacks.items() if miss)
-        print(f"note: scored on {len(common)} of the {len(seqs)} sequences of {args.root}; left out "
+        print(f"note: scored on {len(common)} of the {len(in_runs)} sequences in the runs; left out "
               f"{', '.join(left_out)} ({who})", file=sys.stderr)
+    seqs = {n: load_otb_sequence(args.root, n, attributes=None) for n in common}
     gt = {n: seqs[n].ground_truth for n in common}
     all_names = sorted(gt)
     tune = [n for n in all_names if n not in VEHICLES]

@@ -110,3 +110,25 @@ def test_dataset_object_over_caftrack_sequences(tmp_path):
     assert boxes.shape == (100, 4)
     np.testing.assert_allclose(boxes[0], np.loadtxt(CLIP / "groundtruth_rect.txt", delimiter=",")[0])
     assert perf["overall"]["success_score"] > 0.6 and perf["overall"]["speed_fps"] > 0
+
+
+@pytest.mark.slow
+def test_the_readme_snippet_runs_and_prints_no_missing_sequence_warnings(shared_dir, tmp_path):
+    """Issue 16 case 8: the README's got10k snippet, run as written (the data path pointed at the
+    shared folder), tracks both sequences and reports without got10k's ~96 'sequence X not exists'
+    lines (which its own OTB reader prints for every OTB-2015 sequence it does not find)."""
+    import re
+    import subprocess
+    import sys
+
+    readme = (ROOT / "README.md").read_text()
+    block = re.search(r"### got10k toolkit\n\n```python\n(.*?)```", readme, re.S).group(1)
+    code = block.replace('"../shared/', f'"{shared_dir}/')
+    assert code != block  # it reads the shared data
+    proc = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert "not exists" not in proc.stdout + proc.stderr
+    assert len(proc.stdout.splitlines()) < 20, proc.stdout
+    results = sorted(p.name for p in (tmp_path / "results").rglob("*.txt") if "times" not in p.parts)
+    assert results == ["Crossing.txt", "Football1.txt"]
+    assert list((tmp_path / "reports").rglob("performance.json"))
