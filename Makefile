@@ -39,7 +39,7 @@ constraints: $(STAMP)
 	    | sed -e 's/^torch==.*/torch==2.13.0/' | LC_ALL=C sort -f; \
 	  echo "opencv-python==$$($(PY) -c 'import importlib.metadata as m; print(m.version("opencv-contrib-python-headless"))')"; \
 	} > $(CONSTRAINTS).new
-	mv $(CONSTRAINTS).new $(CONSTRAINTS)
+	if cmp -s $(CONSTRAINTS).new $(CONSTRAINTS); then rm $(CONSTRAINTS).new; else mv $(CONSTRAINTS).new $(CONSTRAINTS); fi
 
 test: $(STAMP)
 	$(PY) -m pytest -q

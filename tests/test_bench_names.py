@@ -213,3 +213,15 @@ def test_each_invocation_records_its_versions_and_the_report_says_them(world, ca
     assert "torch 2.12.0" in md and f"torch {version('torch')}" in md and "different sets of versions" in md
     assert "different sets of versions" in (world / "rep2" / "index.html").read_text()
     assert os.path.getsize(world / "rep2" / "report.md") > 0
+
+
+def test_subset_entries_are_made_canonical_or_refused():
+    from caftrack.io.otb import canonical_target, otb_names
+
+    assert canonical_target(" Crossing/ ") == "Crossing"  # shell completion's trailing slash
+    assert canonical_target("Jogging.1") == "Jogging-1"  # got10k's spelling of the OTB target
+    assert canonical_target("Mine.1") == "Mine.1"  # not an OTB target: as given
+    assert otb_names("Jogging.1,Jogging-1, Crossing,Crossing/") == ["Jogging-1", "Crossing"]
+    for bad in ("/data/otb/Crossing", "../Crossing", "a\\b", ".", "..", "/"):
+        with pytest.raises(DatasetError, match="is a path, not a sequence name"):
+            canonical_target(bad)

@@ -181,9 +181,13 @@ def canonical_target(name: str) -> str:
     ``<base>-<k>`` where that is an OTB target (got10k's ``Jogging.1`` is ``Jogging-1``).
 
     A sequence is named by its folder under the sequences root, never by a path: an entry holding
-    ``/`` or ``\\``, or ``.`` / ``..``, raises :class:`DatasetError` naming the root and the name to
-    give instead (nothing is read from, or written beside, a folder outside the root)."""
+    ``/`` or ``\\`` (but at its end: ``Crossing/`` is ``Crossing``), or ``.`` / ``..``, raises
+    :class:`DatasetError` naming the root and the name to give instead (nothing is read from, or
+    written beside, a folder outside the root)."""
     n = str(name).strip()
+    bare = n.rstrip("/\\")
+    if bare and "/" not in bare and "\\" not in bare and bare not in (".", ".."):
+        n = bare  # a folder name with a trailing slash (shell completion): the name
     if "/" in n or "\\" in n or n in (".", ".."):
         p = Path(n.replace("\\", "/"))
         hint = (f": give its folder's parent as the root and its name in the subset (--root {p.parent} "
