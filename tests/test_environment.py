@@ -44,7 +44,8 @@ def test_constraints_pin_the_versions_that_matter_exactly():
 
 def test_every_pip_install_of_the_makefile_takes_the_constraints():
     text = (ROOT / "Makefile").read_text().replace("\\\n", " ")
-    assert "CONSTRAINTS := constraints.txt" in text and "PIP    := $(PY) -m pip install --quiet -c $(CONSTRAINTS)" in text
+    assert "CONSTRAINTS := constraints.txt" in text
+    assert "PIP    := $(PY) -m pip install --quiet -c $(CONSTRAINTS)" in text
     installs = [ln for ln in text.splitlines() if re.search(r"-m pip install|\$\(PIP\)", ln) and not ln.startswith("#")]
     assert len(installs) >= 4
     for ln in installs:
