@@ -572,13 +572,7 @@ def test_crlf_line_endings_are_read_as_lf(tmp_path):
 
 
 @pytest.mark.parametrize("tracker", [
-    "opencv-kcf", "opencv-csrt", "opencv-mosse", "opencv-medianflow", "caf",
-    pytest.param("opencv-mil", marks=pytest.mark.xfail(
-        reason="OpenCV's MIL spins for ever in init on a box of 4 px or less: the baselines' box rule "
-               "(src/caftrack/baselines/opencv.py, issue 16 case 3) is another branch's fix", strict=False)),
-    pytest.param("opencv-boosting", marks=pytest.mark.xfail(
-        reason="OpenCV's Boosting spins for ever in init on a box of 4 px or less: the baselines' box rule "
-               "(src/caftrack/baselines/opencv.py, issue 16 case 3) is another branch's fix", strict=False)),
+    "opencv-kcf", "opencv-csrt", "opencv-mosse", "opencv-medianflow", "caf", "opencv-mil", "opencv-boosting",
 ])
 def test_tiny_region_is_tracked_or_refused_never_a_hang(tracker):
     """A 0.5 x 0.5 px region through TraX: the tracker tracks it (replies for every frame) or its

@@ -50,6 +50,11 @@ class Entry:
     description: str = ""
 
 
+#: the tracker every "track something" entry point uses when none is named (``caftrack track``,
+#: ``caftrack vot``, ``Got10kTracker``, ``make demo``): the most robust one here (README "Which tracker
+#: to use"); the paper's tracker is ``caf``
+RECOMMENDED = "caf-plus"
+
 _OPENCV_KINDS = ("tld", "mil", "boosting", "kcf", "csk", "mosse", "medianflow", "csrt", "nano")
 
 #: every tracker name the benchmark knows, in report order

@@ -21,7 +21,9 @@ the toolkit): docs/got10k-vs-otb-toolkit.md gives the rules and the measured dif
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
+import io
 import os
 from pathlib import Path
 from typing import Any, Iterable
@@ -31,6 +33,7 @@ import numpy as np
 from ..foundation.boxes import as_box
 from ..foundation.errors import CaftrackError, DatasetError
 from ..foundation.interface import Tracker, TrackResult
+from ..registry import RECOMMENDED
 
 
 def _got10k() -> tuple[Any, Any]:
@@ -62,7 +65,7 @@ class Got10kTracker(_Base):
     :class:`~caftrack.foundation.interface.TrackResult` (confidence, CAF fusion weights).
     """
 
-    def __init__(self, name: str, seed: int = 0, threads: int | None = None, label: str | None = None):
+    def __init__(self, name: str = RECOMMENDED, seed: int = 0, threads: int | None = None, label: str | None = None):
         from ..registry import parse
 
         _got10k()  # without got10k: the install hint, not object.__init__'s TypeError
@@ -198,7 +201,8 @@ def local_otb_experiment(
         names = list(names)
         key = hashlib.sha256("\n".join(names).encode()).hexdigest()[:12]  # one folder per subset
         root = link_otb_subset(root, names, Path(report_dir).parent / f"otb-subset-{key}")
-    dataset = OTB(str(root), version, download=False)
+    with contextlib.redirect_stdout(io.StringIO()):  # got10k prints a line per sequence it does not find
+        dataset = OTB(str(root), version, download=False)
     if len(dataset) == 0:
         raise DatasetError(f"got10k's OTB reader found no sequence of OTB{version} in {root}")
     return experiment(dataset, result_dir, report_dir, version)

@@ -73,12 +73,13 @@ import numpy as np
 
 from ..foundation.errors import CaftrackError
 from ..io.track_log import WEIGHT_PREFIX
+from ..registry import RECOMMENDED
 
 #: environment variable naming the tracker when none is given (``env_caftrack_tracker`` in trackers.ini)
 ENV_TRACKER = "CAFTRACK_TRACKER"
 #: the tracker served when neither ``--tracker`` nor :data:`ENV_TRACKER` names one: the recommended
 #: preset (the paper's ``caf`` is ``--tracker caf``)
-DEFAULT_TRACKER = "caf-plus"
+DEFAULT_TRACKER = RECOMMENDED
 #: the image channels the server asks for (one image argument each in a ``frame`` line)
 CHANNELS = ("color",)
 #: the longest TraX line the guard accepts (a memory image of a large frame fits)

@@ -23,7 +23,7 @@ import cv2
 import numpy as np
 
 from ..foundation.errors import FrameError, TrainingError
-from ..foundation.images import IMAGE_SUFFIXES, decode_image
+from ..foundation.images import IMAGE_SUFFIXES, decode_image, is_image_name
 
 
 def _decode(data: bytes, name: str) -> np.ndarray:
@@ -57,7 +57,7 @@ def _from_zip(path: Path, prefix: str | None) -> list[tuple[str, np.ndarray]]:
 
 
 def _from_folder(path: Path, prefix: str | None) -> list[tuple[str, np.ndarray]]:
-    files = sorted(p for p in path.rglob("*") if p.suffix.lower() in IMAGE_SUFFIXES and p.is_file())
+    files = sorted(p for p in path.rglob("*") if is_image_name(p.name) and p.is_file())
     out = []
     for p in files:
         rel = p.relative_to(path).as_posix()
