@@ -6,8 +6,9 @@
 
 For every tracker found (or named) in the run folders: OPE success AUC and precision at 20 px,
 the mean over the sequences for each seed, then the mean and the sample std over the seeds, on
-all sequences, on the tuning split (the 13 that are not vehicle sequences) and on the four
-vehicle sequences (Car4, CarDark, CarScale, Suv), which no setting was tuned on. Markdown on
+all sequences and on the splits of docs/splits.md: the tuning split (13), the validation split
+(10), and the validation split's two parts, the four vehicle sequences (Car4, CarDark, CarScale,
+Suv) and the six new ones. Sequences outside both splits count in "all" only. Markdown on
 stdout. ``--labels`` maps a tracker name to a label (``name<TAB>label`` lines).
 
 Every tracker is scored on the same sequences: those of the run folders that each of them has
@@ -35,7 +36,17 @@ from caftrack.bench.scoring import score_folder  # noqa: E402
 from caftrack.foundation.errors import CaftrackError, DatasetError  # noqa: E402
 from caftrack.registry import split_top_level  # noqa: E402
 
+#: docs/splits.md
+TUNING = ("Couple", "Crossing", "Deer", "Dog1", "FaceOcc1", "Football1", "Freeman1", "Girl", "Jumping",
+          "MotorRolling", "Skiing", "Subway", "Woman")
 VEHICLES = ("Car4", "CarDark", "CarScale", "Suv")
+NEW = ("Bird1", "BlurBody", "Dog", "KiteSurf", "Soccer", "Surfer")
+VALIDATION = VEHICLES + NEW
+
+
+def split_of(name: str) -> str:
+    return ("tuning" if name in TUNING else "validation (vehicle)" if name in VEHICLES
+            else "validation (new)" if name in NEW else "-")
 
 
 def seed_scores(runs: Path, tracker: str, gt: dict) -> list:
@@ -75,9 +86,9 @@ def per_sequence(found: dict, names: list[str], gt: dict, labels: dict) -> None:
                     for n in gt}
     print("| sequence | split | " + " | ".join(labels.get(t, t) for t in names) + " |")
     print("| --- | --- |" + " --- |" * len(names))
-    for n in sorted(gt):
-        split = "held out (vehicle)" if n in VEHICLES else "tuning"
-        print(f"| {n} | {split} | " + " | ".join(f"{cells[t][n][0]:.3f} / {cells[t][n][1]:.3f}" for t in names) + " |")
+    for n in sorted(gt, key=lambda s: (split_of(s), s)):
+        print(f"| {n} | {split_of(n)} | " + " | ".join(f"{cells[t][n][0]:.3f} / {cells[t][n][1]:.3f}" for t in names)
+              + " |")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -127,19 +138,19 @@ def table(args: argparse.Namespace) -> None:
     seqs = {n: load_otb_sequence(args.root, n, attributes=None) for n in common}
     gt = {n: seqs[n].ground_truth for n in common}
     all_names = sorted(gt)
-    tune = [n for n in all_names if n not in VEHICLES]
-    veh = [n for n in all_names if n in VEHICLES]
+    groups = {"all": all_names, "tuning": [n for n in all_names if n in TUNING],
+              "validation": [n for n in all_names if n in VALIDATION],
+              "vehicles": [n for n in all_names if n in VEHICLES], "new": [n for n in all_names if n in NEW]}
     if args.per_sequence:
         per_sequence(found, names, gt, labels)
         return
-    print(f"| tracker | seeds | all {len(all_names)}: AUC | P@20 | tuning {len(tune)}: AUC | P@20 | "
-          f"vehicles {len(veh)}: AUC | P@20 |")
-    print("| --- | --- | --- | --- | --- | --- | --- | --- |")
+    print("| tracker | seeds | " + " | ".join(f"{g} {len(ns)}: AUC | P@20" for g, ns in groups.items()) + " |")
+    print("| --- | --- |" + " --- | --- |" * len(groups))
     for t in names:
         per = seed_scores(found[t], t, gt)
-        a, b, c = (seed_means(per, ns) for ns in (all_names, tune, veh))
-        print(f"| {labels.get(t, f'`{t}`')} | {len(a)} | {cell(a, 0)} | {cell(a, 1)} | {cell(b, 0)} | {cell(b, 1)} | "
-              f"{cell(c, 0)} | {cell(c, 1)} |")
+        means = [seed_means(per, ns) for ns in groups.values()]
+        print(f"| {labels.get(t, f'`{t}`')} | {len(means[0])} | "
+              + " | ".join(f"{cell(m, 0)} | {cell(m, 1)}" for m in means) + " |")
 
 
 if __name__ == "__main__":

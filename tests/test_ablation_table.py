@@ -39,7 +39,7 @@ def test_a_run_without_some_sequences_scores_what_is_there_and_says_what_is_miss
     assert proc.stderr.strip() == ""  # r1 holds SynA and SynB only: nothing is left out of it
     lines = proc.stdout.splitlines()
     assert lines[0].startswith("| tracker | seeds | all 2: AUC |") and "vehicles 0" in lines[0]
-    assert lines[2].startswith("| `opencv-kcf` | 1 | ") and lines[2].endswith("| - | - |")  # no vehicle sequence
+    assert lines[2].startswith("| `opencv-kcf` | 1 | ") and lines[2].endswith("| - | - | - | - |")  # no vehicle, new
 
     both = table(runs / "r1", runs / "r2", "--root", runs / "data", "--per-sequence")
     assert both.returncode == 0, both.stderr

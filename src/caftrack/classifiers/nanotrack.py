@@ -301,6 +301,12 @@ class SearchOutput:
         outside ``[0, 15] x [0, 15]`` (beyond the outermost grid points) get ``outside``."""
         return bilinear(self.prob, self.image_to_map(points), outside)
 
+    def boxes_at(self, points: np.ndarray) -> np.ndarray:
+        """The regressed box ``(N, 4)`` (x, y, w, h, image pixels) at image points ``(N, 2)``: the
+        cells' boxes, bilinear between the four nearest; NaN outside the map."""
+        coords = self.image_to_map(points)
+        return np.stack([bilinear(self.boxes[..., k], coords, np.nan) for k in range(4)], axis=1)
+
     def best(self) -> NanoTrackBox:
         """The best cell and the state update, exactly as ``cv2.TrackerNano.update``."""
         i, j = np.unravel_index(int(np.argmax(self.pscore)), self.pscore.shape)

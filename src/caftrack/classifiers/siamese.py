@@ -30,12 +30,23 @@ import math
 import numpy as np
 import torch
 
-from ..tracking.warping import ASPECT, PATCH_SIZE, box_to_state, state_to_box
+from ..tracking.warping import ASPECT, PATCH_SIZE, box_to_state, state_to_box, states_to_boxes
 from .base import Classifier, FrameView, Proposal
 from .nanotrack import NanoTrackNet, NanoTrackParams, SearchOutput, as_bgr, search_scale
 
 #: NanoTrack's centre is half a pixel right of and below caftrack's (x + w/2 against x + (w-1)/2)
 HALF = 0.5
+
+
+def _overlap(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """IoU of ``(N, 4)`` boxes ``a`` and ``b`` (x, y, w, h; continuous); 0 where ``b`` is NaN."""
+    x1 = np.maximum(a[:, 0], b[:, 0])
+    y1 = np.maximum(a[:, 1], b[:, 1])
+    x2 = np.minimum(a[:, 0] + a[:, 2], b[:, 0] + b[:, 2])
+    y2 = np.minimum(a[:, 1] + a[:, 3], b[:, 1] + b[:, 3])
+    inter = np.clip(x2 - x1, 0, None) * np.clip(y2 - y1, 0, None)
+    union = a[:, 2] * a[:, 3] + b[:, 2] * b[:, 3] - inter
+    return np.nan_to_num(np.where(union > 0, inter / np.where(union > 0, union, 1), 0.0))
 
 
 def _bgr(view: FrameView) -> np.ndarray:
@@ -79,7 +90,10 @@ class SiameseClassifier(Classifier):
     def score(self, view, states):
         assert self.out is not None
         centers = states[:, :2].numpy() + HALF
-        return torch.from_numpy(self.out.prob_at(centers, outside=0.0).astype(np.float32))
+        conf = self.out.prob_at(centers, outside=0.0)
+        if self.config.siamese.readout == "overlap":
+            conf = conf * _overlap(states_to_boxes(states).numpy(), self.out.boxes_at(centers))
+        return torch.from_numpy(conf.astype(np.float32))
 
     def redetect(self, view: FrameView, size: tuple[float, float], max_crops: int) -> Proposal | None:
         """The best foreground probability over the whole frame, searched in a grid of crops at the

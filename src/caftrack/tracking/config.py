@@ -356,6 +356,9 @@ class SiameseConfig(Section):
     #: the engine of the per-frame search: onnxruntime (the faster here) or cv2 (cv2.dnn, the
     #: numbers of cv2.TrackerNano to the last bit); classifiers/nanotrack.py has the timings
     runtime: str = setting("onnxruntime", choices=("onnxruntime", "cv2"))
+    #: a particle's confidence: "prob" = the foreground probability map at its centre; "overlap" =
+    #: that times the IoU of its box with the box the network regresses there
+    readout: str = setting("prob", choices=("prob", "overlap"))
     #: fraction of the particles drawn around NanoTrack's own box each frame (its windowed,
     #: penalised best cell), translation std seed_std x sqrt(w h); 0 = no seeds
     seed_fraction: float = setting(0.0, 0.0, 1.0)
