@@ -1,23 +1,25 @@
 #!/usr/bin/env python
-"""Speed of caftrack's trackers on a real OTB sequence: per stage, and side by side in one run.
+"""Speed of caftrack's trackers on real OTB sequences: per stage, and side by side in one run.
 
-Tracks SEQUENCE (default Car4 from ../shared/data/otb/sequences, else the bundled CarDark-100
-clip) from frames held in memory (image decoding is I/O, not tracking, and is excluded) and
-prints, over the frames after the first, the median, 90th percentile and spread (IQR) of
-milliseconds per frame for each stage the tracker reports (CAF: warping, features, network
-forward, fusion + particle weights, fine-tuning; caf-plus also the search window + correlation
-filter and the other classifiers' read-out), the total, frames/s, the share of frames with an
-update, the torch thread count and the load.
+Tracks each SEQUENCE (``--sequence Car4,Deer,...``; default Car4 from ../shared/data/otb/sequences,
+else the bundled CarDark-100 clip) from frames held in memory (image decoding is I/O, not
+tracking, and is excluded) and prints, over the frames after the first, the median, 90th
+percentile, spread (IQR) and **mean** of milliseconds per frame for each stage the tracker reports
+(CAF: look = the window classifiers' and the Siamese search, propagate, score_<classifier>,
+fusion, learn = the updates and the auto-encoders' fine-tuning), the total, frames/s from the
+median and from the mean, the share of frames with a fine-tuning, the torch thread count and
+the load. The mean counts the fine-tuning frames, which the median hides.
 
-    python benchmarks/speed.py [--tracker caf-plus] [--sequence Car4] [--frames N] [--threads N]
-    python benchmarks/speed.py --tracker caf --vs opencv-csrt,opencv-kcf --rounds 3
+    python benchmarks/speed.py [--tracker caf-plus] [--sequence Car4,Deer] [--frames N] [--threads N]
+    python benchmarks/speed.py --tracker caf-plus --vs opencv-csrt,opencv-nano --sequence Car4,Deer,Skiing
     python benchmarks/speed.py --tracker caf-plus --long 10000      # memory over a long run
 
 ``--vs`` tracks the same frames with each tracker in turn, alternating over ``--rounds`` rounds
-(A B C, A B C, ...), and prints each one's median and p90 ms per frame per round and the ratio
-of its frame rate to the first tracker's, as the median over the rounds. Compare speeds only as
-ratios measured in one run: these machines are noisy. ``--long N`` tracks a synthetic N-frame
-video (a textured square drifting over a textured background) and prints the resident memory
+(A B C, A B C, ... on each sequence), and prints each one's median and mean ms per frame per
+sequence, then over all the sequences' frames together the median and the mean ms per frame, the
+mean frame rate (frames / seconds) and its ratio to the first tracker's, as the median over the
+rounds. Compare speeds only as ratios measured in one run: these machines are noisy. ``--long N``
+tracks a synthetic N-frame video (a textured square drifting over a textured background) and prints the resident memory
 (RSS) every N/10 frames.
 
 This is a benchmark, not a test.
@@ -93,34 +95,44 @@ def per_stage(args, seq, frames) -> None:
         q1, q3 = np.percentile(col, [25, 75])
         print(f"{name:<10}{np.median(col):>11.2f}{np.percentile(col, 90):>9.2f}{q3 - q1:>9.2f}{col.mean():>9.2f}")
     ms = seconds * 1e3
-    print(f"frames/s (update wall time): median {1e3 / np.median(ms):.1f}, mean {1e3 / ms.mean():.1f}")
+    print(f"ms per frame (update wall time): median {np.median(ms):.2f}, mean {ms.mean():.2f}; "
+          f"frames/s: median {1e3 / np.median(ms):.1f}, mean {1e3 / ms.mean():.1f}")
     print(f"updates: {updates} of {n - 1} frames ({100 * updates / (n - 1):.1f}%)")
     print(f"mean IoU over these frames: {iou_many(boxes, seq.ground_truth[:n]).mean():.3f}")
 
 
-def compare(args, seq, frames) -> None:
+def compare(args, sequences) -> None:
+    """``sequences``: ``[(seq, frames), ...]``; every tracker on every sequence, alternating, ``--rounds`` times."""
     names = [args.tracker] + split_top_level(args.vs)
-    n = len(frames)
-    print(f"# one-run comparison: {seq.name}, {n} frames ({n - 1} timed), {args.rounds} rounds, "
-          f"order {' '.join(names)}")
+    total = sum(len(f) - 1 for _, f in sequences)
+    print(f"# one-run comparison: {', '.join(s.name for s, _ in sequences)} ({total} timed frames), "
+          f"{args.rounds} rounds, order {' '.join(names)}")
     header()
-    med = {k: [] for k in names}
-    p90 = {k: [] for k in names}
+    # per tracker and round: the per-frame seconds of all sequences, concatenated
+    pooled: dict[str, list[np.ndarray]] = {k: [] for k in names}
     for r in range(args.rounds):
+        parts: dict[str, list[np.ndarray]] = {k: [] for k in names}
+        for seq, frames in sequences:
+            n = len(frames)
+            for name in names:
+                seconds, _, boxes, updates, _ = track_once(name, frames, seq.init_box, args.seed, args.threads)
+                ms = seconds * 1e3
+                parts[name].append(seconds)
+                miou = iou_many(boxes, seq.ground_truth[:n]).mean()
+                print(f"round {r + 1} {seq.name:<12} {name:<24} median {np.median(ms):7.2f} ms  "
+                      f"mean {ms.mean():7.2f} ms  fine-tuned {100 * updates / (n - 1):5.1f}%  mean IoU {miou:.3f}",
+                      flush=True)
         for name in names:
-            seconds, _, boxes, updates, _ = track_once(name, frames, seq.init_box, args.seed, args.threads)
-            ms = seconds * 1e3
-            med[name].append(float(np.median(ms)))
-            p90[name].append(float(np.percentile(ms, 90)))
-            print(f"round {r + 1} {name:<22} median {med[name][-1]:7.2f} ms  p90 {p90[name][-1]:7.2f} ms  "
-                  f"mean IoU {iou_many(boxes, seq.ground_truth[:n]).mean():.3f}", flush=True)
-    print(f"{'tracker':<24}{'median ms':>10}{'p90 ms':>9}{'frames/s':>10}{'x ' + names[0]:>14}")
-    base = np.median(med[names[0]])
+            pooled[name].append(np.concatenate(parts[name]))
+    print(f"{'tracker':<26}{'median ms':>10}{'mean ms':>9}{'frames/s (mean)':>17}{'x ' + names[0]:>14}")
+    base = np.median([s.mean() for s in pooled[names[0]]])
     for name in names:
-        m = float(np.median(med[name]))
-        print(f"{name:<24}{m:>10.2f}{np.median(p90[name]):>9.2f}{1e3 / m:>10.1f}{base / m:>14.2f}")
-    ratios = ", ".join(f"{n_}: {np.median(med[n_]) / base:.2f}x" for n_ in names[1:])
-    print(f"(frame-rate ratio of {names[0]} to each: {ratios})")
+        med = float(np.median([np.median(s) for s in pooled[name]])) * 1e3
+        mean = float(np.median([s.mean() for s in pooled[name]]))
+        print(f"{name:<26}{med:>10.2f}{mean * 1e3:>9.2f}{1 / mean:>17.1f}{base / mean:>14.2f}")
+    ratios = ", ".join(f"{n_}: {np.median([s.mean() for s in pooled[n_]]) / base:.2f}x" for n_ in names[1:])
+    print(f"(mean-frame-rate ratio of {names[0]} to each: {ratios}; over all frames of all sequences, "
+          "median over the rounds)")
 
 
 def long_run(args) -> None:
@@ -163,8 +175,8 @@ def _rss_mb() -> float:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--tracker", default="caf",
-                    help="registry name or variant (caf, caf-plus, 'caf[num_particles=600]', opencv-csrt ...)")
-    ap.add_argument("--sequence", default="Car4")
+                    help="registry name or variant (caf, caf-plus, 'caf[particles.num_particles=600]', opencv-csrt)")
+    ap.add_argument("--sequence", default="Car4", help="one or more OTB sequences, comma separated")
     ap.add_argument("--frames", type=int, default=None, help="first N frames (default: all)")
     ap.add_argument("--threads", type=int, default=None, help="torch threads (default: torch's choice)")
     ap.add_argument("--seed", type=int, default=0)
@@ -180,13 +192,16 @@ def main() -> None:
     if args.long:
         long_run(args)
         return
-    seq = find_sequence(args.sequence)
-    n = len(seq) if args.frames is None else min(args.frames, len(seq))
-    frames = [seq.read_frame(i) for i in range(n)]
+    sequences = []
+    for name in split_top_level(args.sequence):
+        seq = find_sequence(name)
+        n = len(seq) if args.frames is None else min(args.frames, len(seq))
+        sequences.append((seq, [seq.read_frame(i) for i in range(n)]))
     if args.vs:
-        compare(args, seq, frames)
+        compare(args, sequences)
     else:
-        per_stage(args, seq, frames)
+        for seq, frames in sequences:
+            per_stage(args, seq, frames)
 
 
 if __name__ == "__main__":

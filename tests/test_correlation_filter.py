@@ -54,7 +54,7 @@ def test_read_gives_most_confidence_at_the_target():
     f, win = _filter()
     img, true_center = _scene((8, -4))
     resp = f.response(win.cut(img))
-    f.reference = float(resp.max())
+    f.peak_reference.value = float(resp.max())
     pts = np.array([true_center, (true_center[0] + 20, true_center[1]), (true_center[0], true_center[1] - 15),
                     (1000.0, 1000.0)])
     c = f.read(resp, win, pts)

@@ -26,7 +26,7 @@ import torch
 from ..tracking.warping import box_to_state
 from .base import Classifier, Proposal
 from .hog import fhog
-from .running_average import blend
+from .running_average import ReferencePeak, blend
 from .search_window import SearchWindow, TargetWindows
 
 
@@ -47,11 +47,6 @@ def gaussian_label(shape: tuple[int, int], sigma: float) -> np.ndarray:
     return np.exp(-0.5 * (dy[:, None] ** 2 + dx[None, :] ** 2) / sigma**2)
 
 
-#: rate of the running reference peak that maps the filter's response to [0, 1], and its floor
-REFERENCE_RATE = 0.05
-REFERENCE_FLOOR = 1e-3
-
-
 class CorrelationFilter:
     """One target's filter; ``cell`` pixels per feature cell of the template."""
 
@@ -68,19 +63,8 @@ class CorrelationFilter:
         self.hann = np.outer(np.hanning(self.shape[0] + 2)[1:-1], np.hanning(self.shape[1] + 2)[1:-1])
         self.a: np.ndarray | None = None
         self.b: np.ndarray | None = None
-        self.reference = 1.0  # replaced by the first detection's peak (first_peak)
-        self._reference_set = False
-
-    def first_peak(self, peak_value: float) -> None:
-        """The first detection's peak becomes the reference that :meth:`read` divides by (later calls: no-op)."""
-        if not self._reference_set:
-            self.reference = max(peak_value, REFERENCE_FLOOR)
-            self._reference_set = True
-
-    def follow_peak(self, peak_value: float) -> None:
-        """Blend a learned frame's peak into the reference (rate :data:`REFERENCE_RATE`, floored)."""
-        self.reference += REFERENCE_RATE * (peak_value - self.reference)
-        self.reference = max(self.reference, REFERENCE_FLOOR)
+        #: what :meth:`read` divides the response by (the first detection's peak, then running)
+        self.peak_reference = ReferencePeak()
 
     def _spectrum(self, patch: np.ndarray) -> np.ndarray:
         feats = window_features(patch, self.cell) * self.hann[..., None]
@@ -130,7 +114,7 @@ class CorrelationFilter:
         my = ((uv[:, 1] - (th - 1) / 2) / self.cell + hc // 2).astype(np.float32)
         vals = cv2.remap(response.astype(np.float32), mx[None, :], my[None, :], cv2.INTER_CUBIC,
                          borderMode=cv2.BORDER_CONSTANT, borderValue=0.0)[0]
-        return np.clip(vals / self.reference, 0.0, 1.0)
+        return np.clip(vals / self.peak_reference.value, 0.0, 1.0)
 
 
 def _parabola(left: float, mid: float, right: float) -> float:
@@ -165,7 +149,7 @@ class CorrelationFilterClassifier(Classifier):
         self.window = self.windows.at(view.prediction)
         self.response = self.filter.response(view.cut(self.window))
         peak, self.peak_value = self.filter.peak(self.response, self.window)
-        self.filter.first_peak(self.peak_value)
+        self.filter.peak_reference.first(self.peak_value)
         s = self.config.dcf
         return Proposal((float(peak[0]), float(peak[1])), s.seed_fraction, s.seed_std) if s.seed_fraction else None
 
@@ -174,7 +158,7 @@ class CorrelationFilterClassifier(Classifier):
 
     def learn(self, view, estimate, step):
         self.filter.learn(view.cut(self.windows.at(estimate)), self.config.dcf.learning_rate)
-        self.filter.follow_peak(self.peak_value)
+        self.filter.peak_reference.follow(self.peak_value)
         return False
 
 

@@ -12,12 +12,15 @@ classifier of the fusion (paper III.B, with M = 5 in caf-plus):
   decoding of ``cv2.TrackerNano``; NanoTrack's own box (its penalised, cosine-windowed best cell)
   is a :class:`~caftrack.classifiers.base.Proposal`: ``siamese.seed_fraction`` of the particles
   are drawn around it, at its scale.
-* :meth:`~SiameseClassifier.score`: each particle's confidence is the foreground probability map
-  (softmax of the classification logits, in [0, 1]) read at the particle's centre, bilinear between
-  the 16 x 16 cells; 0 outside the map.
+* :meth:`~SiameseClassifier.score`: each particle's confidence is read at its centre, bilinear
+  between the 16 x 16 cells, 0 outside the map: the foreground probability (softmax of the two
+  classification logits), or (``readout = "margin"``) the logit margin over a reference peak,
+  clipped to [0, 1], which does not saturate; optionally (``overlap``) times the IoU of the
+  particle's box with the box the network regresses there.
 * :meth:`~SiameseClassifier.redetect`: the whole frame, searched in crops at the target's scale,
   for the recovery policy (:mod:`caftrack.tracking.recovery`) when the target is lost.
-* :meth:`~SiameseClassifier.learn`: nothing (the network is not fine-tuned).
+* :meth:`~SiameseClassifier.learn`: the network is not fine-tuned; the margin's reference peak
+  follows the learned frames (as the correlation filter's does).
 
 Centres: caftrack's state centre is ``x + (w - 1) / 2`` (OTB's rule), NanoTrack's ``x + w / 2``;
 the read-out and the proposal convert between the two.
@@ -32,7 +35,8 @@ import torch
 
 from ..tracking.warping import ASPECT, PATCH_SIZE, box_to_state, state_to_box, states_to_boxes
 from .base import Classifier, FrameView, Proposal
-from .nanotrack import NanoTrackNet, NanoTrackParams, SearchOutput, as_bgr, search_scale
+from .nanotrack import NanoTrackNet, NanoTrackParams, SearchOutput, as_bgr, bilinear, search_scale
+from .running_average import ReferencePeak
 
 #: NanoTrack's centre is half a pixel right of and below caftrack's (x + w/2 against x + (w-1)/2)
 HALF = 0.5
@@ -67,6 +71,7 @@ class SiameseClassifier(Classifier):
         self.template = self.net.template(_bgr(view), box)
         self.aspect0 = float(box_to_state(box)[ASPECT])
         self.out: SearchOutput | None = None
+        self.reference = ReferencePeak()  # of the logit margin (readout "margin")
 
     def _search(self, view: FrameView, center: tuple[float, float], size: tuple[float, float]) -> SearchOutput:
         return self.net.search(_bgr(view), (center[0] + HALF, center[1] + HALF), size, self.template)
@@ -84,14 +89,21 @@ class SiameseClassifier(Classifier):
         assert view.prediction is not None
         _, _, w, h = state_to_box(view.prediction)
         self.out = self._search(view, (float(view.prediction[0]), float(view.prediction[1])), (w, h))
+        self.peak = float((self.out.logits[1] - self.out.logits[0]).max())
+        self.reference.first(self.peak)
         s = self.config.siamese
         return self._proposal(self.out, s.seed_fraction, s.seed_std) if s.seed_fraction else None
 
     def score(self, view, states):
         assert self.out is not None
+        s = self.config.siamese
         centers = states[:, :2].numpy() + HALF
-        conf = self.out.prob_at(centers, outside=0.0)
-        if self.config.siamese.readout == "overlap":
+        if s.readout == "margin":
+            margin = bilinear(self.out.logits[1] - self.out.logits[0], self.out.image_to_map(centers), 0.0)
+            conf = np.clip(margin / self.reference.value, 0.0, 1.0)
+        else:
+            conf = self.out.prob_at(centers, outside=0.0)
+        if s.overlap:
             conf = conf * _overlap(states_to_boxes(states).numpy(), self.out.boxes_at(centers))
         return torch.from_numpy(conf.astype(np.float32))
 
@@ -125,4 +137,6 @@ class SiameseClassifier(Classifier):
         return Proposal(center, self.config.recovery.fraction, self.config.siamese.seed_std, scale, score=peak)
 
     def learn(self, view, estimate, step):
+        """The network is not fine-tuned; the margin's reference peak follows the learned frames."""
+        self.reference.follow(self.peak)
         return False

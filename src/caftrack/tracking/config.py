@@ -356,9 +356,13 @@ class SiameseConfig(Section):
     #: the engine of the per-frame search: onnxruntime (the faster here) or cv2 (cv2.dnn, the
     #: numbers of cv2.TrackerNano to the last bit); classifiers/nanotrack.py has the timings
     runtime: str = setting("onnxruntime", choices=("onnxruntime", "cv2"))
-    #: a particle's confidence: "prob" = the foreground probability map at its centre; "overlap" =
-    #: that times the IoU of its box with the box the network regresses there
-    readout: str = setting("prob", choices=("prob", "overlap"))
+    #: a particle's confidence, read at its centre: "prob" = the foreground probability (softmax,
+    #: saturates near 1 over the whole target); "margin" = the logit margin (foreground minus
+    #: background logit) over a reference peak, clipped to [0, 1] (the first search's peak, then
+    #: running on learned frames, as the correlation filter's response)
+    readout: str = setting("prob", choices=("prob", "margin"))
+    #: times the IoU of the particle's box with the box the network regresses there
+    overlap: bool = setting(False)
     #: fraction of the particles drawn around NanoTrack's own box each frame (its windowed,
     #: penalised best cell), translation std seed_std x sqrt(w h); 0 = no seeds
     seed_fraction: float = setting(0.0, 0.0, 1.0)

@@ -1,0 +1,170 @@
+"""caf-plus's Siamese classifier (NanoTrack v2 in the fusion) and recovery after loss, on
+synthetic truth: a real object (the bundled clip's car) pasted into a textured scene at known
+places, moving, jumping far away, vanishing and coming back."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pytest
+import torch
+
+from caftrack.classifiers.base import FrameView
+from caftrack.foundation.boxes import iou_many
+from caftrack.registry import make_tracker
+from caftrack.tracking.config import CAFConfig
+from caftrack.tracking.tracker import CAFTracker, classifier_class
+from caftrack.tracking.warping import box_to_state
+
+CLIP = Path(__file__).resolve().parents[1] / "data" / "clips" / "CarDark-100"
+W, H = 320, 240
+M5 = {"classifiers": ("gray", "gradient", "dcf", "color", "siamese"), "siamese.seed_fraction": 0.25}
+
+
+def _car() -> np.ndarray:
+    """The clip's car (its first ground-truth box, 29 x 23) enlarged to 58 x 46."""
+    img = cv2.imread(str(CLIP / "img" / "0001.jpg"))
+    x, y, w, h = 72, 125, 29, 23  # groundtruth_rect.txt line 1, 0-based
+    return cv2.resize(img[y:y + h, x:x + w], (2 * w, 2 * h), interpolation=cv2.INTER_CUBIC)
+
+
+def _background(seed: int = 0) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    noise = rng.integers(0, 256, (H // 16, W // 16, 3), dtype=np.uint8)
+    return (cv2.resize(noise, (W, H), interpolation=cv2.INTER_CUBIC) * 0.5 + 60).astype(np.uint8)
+
+
+def _scene(places) -> tuple[list[np.ndarray], list[tuple[float, float, float, float] | None]]:
+    """Frames with the car's top-left at each of ``places`` (None: not in the frame) and the boxes."""
+    car, bg = _car(), _background()
+    h, w = car.shape[:2]
+    frames, boxes = [], []
+    for p in places:
+        img = bg.copy()
+        if p is not None:
+            x, y = int(p[0]), int(p[1])
+            img[y:y + h, x:x + w] = car
+        frames.append(img)
+        boxes.append(None if p is None else (float(p[0]), float(p[1]), float(w), float(h)))
+    return frames, boxes
+
+
+def _siamese(frame, box):
+    cfg = CAFConfig.plus(**M5)
+    cls = classifier_class("siamese")
+    clf = cls("siamese", cfg, torch.Generator().manual_seed(0), cls.load(cfg, ("siamese",)))
+    clf.start(FrameView(frame), box)
+    return clf
+
+
+@pytest.mark.parametrize("shift", [(0, 0), (20, -10), (-24, 14), (30, 20)])
+def test_readout_peaks_where_the_target_is_pasted(shift):
+    (f0, f1), (b0, b1) = _scene([(100, 90), (100 + shift[0], 90 + shift[1])])
+    clf = _siamese(f0, b0)
+    view = FrameView(f1, 2)
+    view.prediction = box_to_state(b0)  # the search is around the old place
+    proposal = clf.look(view)
+    truth = box_to_state(b1)
+    # particles on a 2-px grid around the prediction, at the target's size
+    xs, ys = np.meshgrid(np.arange(60, 200, 2.0), np.arange(50, 180, 2.0))
+    states = truth.repeat(xs.size, 1)
+    states[:, 0] = torch.from_numpy(xs.ravel())
+    states[:, 1] = torch.from_numpy(ys.ravel())
+    conf = clf.score(view, states).numpy()
+    assert conf.dtype == np.float32 and 0.0 <= conf.min() and conf.max() <= 1.0
+    best = states[int(np.argmax(conf)), :2].numpy()
+    cell = clf.out.geometry.cell_pixels  # the map's stride in image pixels
+    assert np.abs(best - truth[:2].numpy()).max() <= cell, (best, truth[:2])
+    at_truth = clf.score(view, truth[None]).numpy()[0]
+    far = truth.clone()
+    far[0] += 3 * cell
+    assert at_truth > 0.9 and clf.score(view, far[None]).numpy()[0] < 0.5
+    # NanoTrack's own box is the proposal: at the target, at its size
+    assert np.abs(np.array(proposal.center) - truth[:2].numpy()).max() < cell
+    assert proposal.fraction == 0.25 and proposal.score > 0.9
+    assert abs(proposal.scale * 32 - b1[2]) < 0.2 * b1[2]
+
+
+def test_overlap_readout_prefers_the_right_size():
+    (f0, f1), (b0, b1) = _scene([(100, 90), (110, 95)])
+    clf = _siamese(f0, b0)
+    clf.config = CAFConfig.plus(**M5, **{"siamese.overlap": True})
+    view = FrameView(f1, 2)
+    view.prediction = box_to_state(b0)
+    clf.look(view)
+    truth = box_to_state(b1)
+    sizes = truth.repeat(3, 1)
+    sizes[:, 2] *= torch.tensor([0.5, 1.0, 2.0], dtype=torch.float64)
+    prob = CAFConfig.plus(**M5).siamese
+    conf = clf.score(view, sizes).numpy()
+    assert conf[1] > 0.6 and conf[1] > 1.5 * conf[0] and conf[1] > 1.5 * conf[2]
+    clf.config = CAFConfig.plus(**M5)
+    assert prob.readout == "prob"
+    same = clf.score(view, sizes).numpy()  # the probability alone ignores the size
+    assert np.allclose(same, same[1])
+
+
+def test_redetect_finds_the_target_anywhere_in_the_frame():
+    (f0, f1), (b0, b1) = _scene([(20, 20), (240, 170)])
+    clf = _siamese(f0, b0)
+    view = FrameView(f1, 2)
+    find = clf.redetect(view, (b0[2], b0[3]), max_crops=16)
+    truth = box_to_state(b1)
+    assert find is not None and find.score > 0.8
+    assert np.abs(np.array(find.center) - truth[:2].numpy()).max() < 6.0
+    empty = clf.redetect(FrameView(_background(), 3), (b0[2], b0[3]), max_crops=16)
+    assert empty is None or empty.score < find.score
+
+
+def _track(name, frames, box):
+    return [r for r, _ in make_tracker(name, seed=0, threads=1).track(frames, box)]
+
+
+def _variant(**extra):
+    items = {**M5, **extra}
+    return "caf-plus[" + ",".join(f"{k}={v}".replace("'", "").replace(" ", "") for k, v in items.items()) + "]"
+
+
+RECOVER = {"recovery.enabled": "true", "update.pause_when_lost": "true"}
+
+
+def _path():
+    """12 frames of slow motion on the left, 14 with the car gone, then 14 far right."""
+    left = [(30 + 2 * i, 40 + i) for i in range(12)]
+    right = [(230 - i, 160 - i) for i in range(14)]
+    return left + [None] * 14 + right
+
+
+def test_recovery_finds_the_target_after_it_vanished_and_came_back_elsewhere():
+    frames, boxes = _scene(_path())
+    on = _track(_variant(**RECOVER), frames, boxes[0])
+    off = _track(_variant(), frames, boxes[0])
+    gt = np.array(boxes[-14:])
+    iou_on = iou_many(np.array([r.box for r in on[-14:]]), gt)
+    iou_off = iou_many(np.array([r.box for r in off[-14:]]), gt)
+    assert iou_on[-8:].mean() > 0.6, iou_on  # found again within a few frames of its return
+    assert iou_off.mean() < 0.1, iou_off  # without recovery it stays where it lost the car
+    lost = [r.info["lost"] for r in on]
+    assert not any(lost[:12]) and any(lost[12:26]) and not lost[-1]
+    # nothing is learned while lost: no fine-tuning on the frames flagged lost
+    assert not any(r.info["updated"] for r, was in zip(on[1:], lost[:-1]) if was)
+
+
+def test_a_jump_beyond_the_search_windows_is_recovered():
+    path = [(30 + 2 * i, 40 + i) for i in range(10)] + [(240 - i, 170) for i in range(20)]
+    frames, boxes = _scene(path)
+    on = _track(_variant(**RECOVER), frames, boxes[0])
+    iou = iou_many(np.array([r.box for r in on]), np.array(boxes))
+    assert iou[:10].mean() > 0.6 and iou[-6:].mean() > 0.6, iou
+    assert any(r.info["lost"] for r in on[10:])
+
+
+def test_recovery_is_deterministic_and_off_by_default_in_the_paper_config():
+    frames, boxes = _scene(_path()[:20])
+    a = [r.box for r in _track(_variant(**RECOVER), frames, boxes[0])]
+    b = [r.box for r in _track(_variant(**RECOVER), frames, boxes[0])]
+    assert a == b
+    assert not CAFConfig().recovery.enabled and not CAFConfig().update.pause_when_lost
+    assert "siamese" not in CAFTracker().classifier_names
