@@ -34,7 +34,7 @@ from caftrack.bench.formats import find_results_file  # noqa: E402
 from caftrack.bench.layout import job_dir, list_seeds, result_names, run_trackers  # noqa: E402
 from caftrack.bench.scoring import score_folder  # noqa: E402
 from caftrack.foundation.errors import CaftrackError, DatasetError  # noqa: E402
-from caftrack.registry import split_top_level  # noqa: E402
+from caftrack.registry import check_names, split_top_level  # noqa: E402
 
 #: docs/splits.md
 TUNING = ("Couple", "Crossing", "Deer", "Dog1", "FaceOcc1", "Football1", "Freeman1", "Girl", "Jumping",
@@ -119,7 +119,7 @@ def table(args: argparse.Namespace) -> None:
                 k, v = line.split("\t", 1)
                 labels[k] = v
     found = {t: r for r in args.runs for t in run_trackers(r)}
-    names = split_top_level(args.trackers) if args.trackers else list(found)
+    names = check_names(split_top_level(args.trackers)) if args.trackers else list(found)
     unknown = [t for t in names if t not in found]
     if unknown:
         raise DatasetError(f"no results of {', '.join(unknown)} in {', '.join(map(str, args.runs))} "

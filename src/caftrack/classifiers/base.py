@@ -101,9 +101,29 @@ class LearnStep:
     confidence: float
 
 
+class Refiner:
+    """Changes the estimate after the fusion (the DSST scale filter; a classifier may bring one as
+    its ``refiner``: the Siamese one's box size): built once per target, :meth:`start` on the
+    first frame, :meth:`refine` then :meth:`learn` on every later one."""
+
+    def start(self, view: FrameView, box: Box) -> None:
+        raise NotImplementedError
+
+    def refine(self, view: FrameView, previous: torch.Tensor, estimate: torch.Tensor,
+               particles: torch.Tensor) -> None:
+        """Change ``estimate`` (and the ``particles`` with it) in place."""
+        raise NotImplementedError
+
+    def learn(self, view: FrameView, estimate: torch.Tensor) -> None:
+        raise NotImplementedError
+
+
 class Classifier:
     """One classifier of the fusion (module docstring). Subclasses implement :meth:`start`,
     :meth:`score` and :meth:`learn`; :meth:`look` and :meth:`load` are optional."""
+
+    #: a :class:`Refiner` of the estimate this classifier brings (started with the classifiers), or None
+    refiner: Refiner | None = None
 
     def __init__(self, name: str, config: CAFConfig, generator: torch.Generator, resources: Any = None):
         self.name = name
@@ -138,20 +158,4 @@ class Classifier:
 
     def learn(self, view: FrameView, estimate: torch.Tensor, step: LearnStep) -> bool:
         """Learn from the estimate of this frame; return whether the model was fine-tuned."""
-        raise NotImplementedError
-
-
-class Refiner:
-    """Changes the estimate after the fusion (the DSST scale filter): built once per target,
-    :meth:`start` on the first frame, :meth:`refine` then :meth:`learn` on every later one."""
-
-    def start(self, view: FrameView, box: Box) -> None:
-        raise NotImplementedError
-
-    def refine(self, view: FrameView, previous: torch.Tensor, estimate: torch.Tensor,
-               particles: torch.Tensor) -> None:
-        """Change ``estimate`` (and the ``particles`` with it) in place."""
-        raise NotImplementedError
-
-    def learn(self, view: FrameView, estimate: torch.Tensor) -> None:
         raise NotImplementedError

@@ -33,8 +33,8 @@ import math
 import numpy as np
 import torch
 
-from ..tracking.warping import ASPECT, PATCH_SIZE, box_to_state, state_to_box, states_to_boxes
-from .base import Classifier, FrameView, Proposal
+from ..tracking.warping import ASPECT, PATCH_SIZE, SCALE, box_to_state, state_to_box, states_to_boxes
+from .base import Classifier, FrameView, Proposal, Refiner
 from .nanotrack import NanoTrackNet, NanoTrackParams, SearchOutput, as_bgr, bilinear, search_scale
 from .running_average import ReferencePeak
 
@@ -72,6 +72,7 @@ class SiameseClassifier(Classifier):
         self.aspect0 = float(box_to_state(box)[ASPECT])
         self.out: SearchOutput | None = None
         self.reference = ReferencePeak()  # of the logit margin (readout "margin")
+        self.refiner = BoxSize(self) if self.config.siamese.box_size else None
 
     def _search(self, view: FrameView, center: tuple[float, float], size: tuple[float, float]) -> SearchOutput:
         return self.net.search(_bgr(view), (center[0] + HALF, center[1] + HALF), size, self.template)
@@ -140,3 +141,41 @@ class SiameseClassifier(Classifier):
         """The network is not fine-tuned; the margin's reference peak follows the learned frames."""
         self.reference.follow(self.peak)
         return False
+
+    def box_at(self, estimate) -> tuple[np.ndarray, float] | None:
+        """The box regressed at the estimate's centre and the probability there (None outside the map)."""
+        assert self.out is not None
+        center = estimate[:2].numpy()[None] + HALF
+        box = self.out.boxes_at(center)[0]
+        return (box, float(self.out.prob_at(center)[0])) if np.isfinite(box).all() else None
+
+
+class BoxSize(Refiner):
+    """``siamese.box_size``: after the fusion the estimate (and every particle) takes the size of
+    the box the network regresses at the estimate's centre, blended as NanoTrack blends its own
+    size: at rate ``size_lr`` x the foreground probability there. Its aspect follows."""
+
+    def __init__(self, siamese: SiameseClassifier):
+        self.siamese = siamese
+
+    def start(self, view, box):
+        pass
+
+    def learn(self, view, estimate):
+        pass
+
+    def refine(self, view, previous, estimate, particles):
+        found = self.siamese.box_at(estimate)
+        if found is None:
+            return
+        box, prob = found
+        rate = self.siamese.config.siamese.size_lr * prob
+        _, _, w, h = state_to_box(estimate)
+        w = rate * float(box[2]) + (1 - rate) * w
+        h = rate * float(box[3]) + (1 - rate) * h
+        H, W = view.shape
+        w, h = min(max(w, 4.0), float(W)), min(max(h, 4.0), float(H))
+        estimate[SCALE] = w / PATCH_SIZE
+        estimate[ASPECT] = h / w
+        particles[:, SCALE] = estimate[SCALE]
+        particles[:, ASPECT] = estimate[ASPECT]

@@ -223,6 +223,9 @@ class FusionConfig(Section):
     #: identical particles. Both factors are floored at this epsilon (see fusion.py); at most
     #: 0.01 (a larger floor overrides real spreads of a pixel).
     eps: float = setting(1e-6, 0.0, 1e-2, lo_open=True)
+    #: a classifier whose confidence multiplies the fused confidence of Eq. (8) (a product with
+    #: one expert: a particle it rejects cannot win whatever the others say); "" = none (the paper)
+    gate: str = setting("", kind=str)
 
     def check(self) -> None:
         if self.rule == "fixed" and not sum(self.weights) > 0:
@@ -369,6 +372,10 @@ class SiameseConfig(Section):
     seed_std: float = setting(0.05, 0.0, 10.0)
     #: seeds take the scale of NanoTrack's regressed box (else the last estimate's)
     seed_scale: bool = setting(True)
+    #: after the fusion the estimate takes the size of the box the network regresses at its
+    #: centre, blended with rate size_lr x probability (NanoTrack's own size update, at the
+    #: estimate); its aspect then follows the network's (set motion.aspect_bound = 0)
+    box_size: bool = setting(False)
     # NanoTrack's post-processing that picks its box: cv2.TrackerNano's values
     window_influence: float = setting(0.455, 0.0, 1.0)
     penalty_k: float = setting(0.055, 0.0, 10.0)
@@ -451,6 +458,8 @@ class CAFConfig(Section):
 
     def check(self) -> None:
         m = len(self.classifiers)
+        if self.fusion.gate and self.fusion.gate not in self.classifiers:
+            raise ConfigError(f"fusion.gate {self.fusion.gate!r} is not one of the classifiers {self.classifiers}")
         if self.fusion.rule == "fixed" and len(self.fusion.weights) != m:
             raise ConfigError(f"fusion.weights takes one weight per classifier ({m}), got {len(self.fusion.weights)}")
         n_top = self.fusion.top_fraction * self.particles.num_particles
@@ -460,6 +469,8 @@ class CAFConfig(Section):
         if self.dcf.seed_fraction > 0 and "dcf" not in self.classifiers:
             raise ConfigError("dcf.seed_fraction > 0 seeds particles at the correlation filter's peak: "
                               "add 'dcf' to classifiers")
+        if self.siamese.box_size and "siamese" in self.classifiers and self.motion.aspect_bound:
+            raise ConfigError("siamese.box_size lets the network set the box's aspect: set motion.aspect_bound=0")
         seeded = self.dcf.seed_fraction * ("dcf" in self.classifiers) \
             + self.siamese.seed_fraction * ("siamese" in self.classifiers)
         if seeded > 1:

@@ -101,6 +101,8 @@ class CAFTracker(Tracker):
         for cls in dict.fromkeys(self._classes):
             names = tuple(self.classifier_names[i] for i in self._running if self._classes[i] is cls)
             self._resources[cls] = cls.load(self.config, names)
+        gate = self.config.fusion.gate
+        self._gate = self.classifier_names.index(gate) if gate else None
         self._frame_shape: tuple[int, int] | None = None
 
     def _view(self, frame: np.ndarray, number: int) -> FrameView:
@@ -123,9 +125,11 @@ class CAFTracker(Tracker):
                              for name, cls in zip(self.classifier_names, self._classes)]
         for i in self._running:
             self._classifiers[i].start(view, box)
-        self._refiners: list[Refiner] = [ScaleEstimator(cfg.scale)] if cfg.scale.enabled else []
-        for r in self._refiners:
-            r.start(view, box)
+        # refiners of the estimate: the Siamese network's box size, then the DSST scale filter
+        self._refiners: list[Refiner] = [c.refiner for c in self._classifiers if c.refiner is not None]
+        if cfg.scale.enabled:
+            self._refiners.append(ScaleEstimator(cfg.scale))
+            self._refiners[-1].start(view, box)
         state = box_to_state(box)
         self._pf = ParticleFilter(state, cfg.particles.num_particles, cfg.particles.transition_std, self._gen,
                                   cfg.particles.resample_every_frame)
@@ -156,7 +160,7 @@ class CAFTracker(Tracker):
             conf[i] = self._classifiers[i].score(view, states)
             clock.lap(f"score_{self.classifier_names[i]}")
         weights = fusion_weights(self.config.fusion, states, conf)  # Eq. (1)-(5)
-        fused = fuse(conf, weights)  # Eq. (8)
+        fused = fuse(conf, weights, self._gate)  # Eq. (8)
         best = self._pf.observe(fused, self.config.particles.likelihood_sigma)  # Eq. (9), (11), max weight
         confidence = float(fused.max())
         estimate = states[best].clone()
