@@ -106,3 +106,20 @@ def test_eq4_distance_factor_with_three_classifiers():
     a_hat = torch.tensor([1 / (8 * 2), 1 / (4 * 2), 1 / (12 * 2)], dtype=torch.float64)
     assert a.tolist() == pytest.approx((a_hat / a_hat.sum()).tolist())
     assert a.tolist() == pytest.approx([3 / 11, 6 / 11, 2 / 11])
+
+
+def test_eq8_with_a_gate_multiplies_by_that_classifiers_confidence():
+    conf = torch.tensor([[0.2, 0.9, 0.5], [0.6, 0.1, 0.5], [1.0, 0.0, 0.5]])
+    w = torch.tensor([0.5, 0.25, 0.25], dtype=torch.float64)
+    plain = [0.5 * 0.2 + 0.25 * 0.6 + 0.25 * 1.0, 0.5 * 0.9 + 0.25 * 0.1, 0.5]
+    assert fuse(conf, w).tolist() == pytest.approx(plain)
+    # gate = classifier 2: a particle it rejects (c = 0) cannot win, whatever the others say
+    assert fuse(conf, w, gate=2).tolist() == pytest.approx([plain[0] * 1.0, 0.0, plain[2] * 0.5])
+
+
+def test_gate_must_be_one_of_the_classifiers():
+    from caftrack.foundation.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="fusion.gate 'siamese' is not one of the classifiers"):
+        CAFConfig().replace(**{"fusion.gate": "siamese"})
+    assert CAFConfig().replace(classifiers=("gray", "siamese"), fusion__gate="siamese").fusion.gate == "siamese"

@@ -123,11 +123,13 @@ def _track(name, frames, box):
 
 
 def _variant(**extra):
-    items = {**M5, **extra}
+    items = {**M5, **GATED, **extra}
     return "caf-plus[" + ",".join(f"{k}={v}".replace("'", "").replace(" ", "") for k, v in items.items()) + "]"
 
 
-RECOVER = {"recovery.enabled": "true", "update.pause_when_lost": "true"}
+RECOVER = {"recovery.enabled": "true", "update.pause_when_lost": "true", "recovery.threshold": 0.15,
+           "recovery.gain": 2.0}
+GATED = {"siamese.readout": "margin", "siamese.overlap": "true", "fusion.gate": "siamese", "motion.velocity": 0.0}
 
 
 def _path():
@@ -146,7 +148,7 @@ def test_recovery_finds_the_target_after_it_vanished_and_came_back_elsewhere():
     iou_off = iou_many(np.array([r.box for r in off[-14:]]), gt)
     assert iou_on[-8:].mean() > 0.6, iou_on  # found again within a few frames of its return
     assert iou_off.mean() < 0.1, iou_off  # without recovery it stays where it lost the car
-    lost = [r.info["lost"] for r in on]
+    lost = [r.info.get("lost", False) for r in on]  # frame 1 (init) has no info
     assert not any(lost[:12]) and any(lost[12:26]) and not lost[-1]
     # nothing is learned while lost: no fine-tuning on the frames flagged lost
     assert not any(r.info["updated"] for r, was in zip(on[1:], lost[:-1]) if was)

@@ -124,6 +124,9 @@ class Classifier:
 
     #: a :class:`Refiner` of the estimate this classifier brings (started with the classifiers), or None
     refiner: Refiner | None = None
+    #: the classifier's confidence that the target is near the prediction, from its last
+    #: :meth:`look` (on the scale of its :meth:`redetect` scores; recovery compares the two)
+    presence: float = 0.0
 
     def __init__(self, name: str, config: CAFConfig, generator: torch.Generator, resources: Any = None):
         self.name = name

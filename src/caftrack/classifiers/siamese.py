@@ -92,8 +92,15 @@ class SiameseClassifier(Classifier):
         self.out = self._search(view, (float(view.prediction[0]), float(view.prediction[1])), (w, h))
         self.peak = float((self.out.logits[1] - self.out.logits[0]).max())
         self.reference.first(self.peak)
+        self.presence = self._confidence(self.out, self.peak)
         s = self.config.siamese
         return self._proposal(self.out, s.seed_fraction, s.seed_std) if s.seed_fraction else None
+
+    def _confidence(self, out: SearchOutput, margin: float) -> float:
+        """The read-out's confidence for a peak: the margin over the reference, or the probability."""
+        if self.config.siamese.readout == "margin":
+            return float(np.clip(margin / self.reference.value, 0.0, 1.0))
+        return float(1.0 / (1.0 + np.exp(-margin)))
 
     def score(self, view, states):
         assert self.out is not None
@@ -109,9 +116,9 @@ class SiameseClassifier(Classifier):
         return torch.from_numpy(conf.astype(np.float32))
 
     def redetect(self, view: FrameView, size: tuple[float, float], max_crops: int) -> Proposal | None:
-        """The best foreground probability over the whole frame, searched in a grid of crops at the
-        target's ``size`` (crops enlarged until at most ``max_crops`` cover the frame): a proposal
-        at the best cell's box, its ``score`` that cell's probability (no window, no penalty)."""
+        """The best cell over the whole frame, searched in a grid of crops at the target's ``size``
+        (crops enlarged until at most ``max_crops`` cover the frame), by its logit margin (no window,
+        no penalty): a proposal at its box, ``score`` its confidence on the read-out's scale."""
         H, W = view.shape
         _, scale_z, crop = search_scale(size[0], size[1])
         # the map's grid points cover the crop's central 16 cells x 16 px / scale_z image pixels
@@ -125,13 +132,14 @@ class SiameseClassifier(Classifier):
             for ix in range(nx):
                 center = ((ix + 0.5) * W / nx, (iy + 0.5) * H / ny)
                 out = self._search(view, center, size)
-                peak = float(out.prob.max())
+                peak = float((out.logits[1] - out.logits[0]).max())
                 if best is None or peak > best[0]:
                     best = (peak, out)
         if best is None:
             return None
-        peak, out = best
-        i, j = np.unravel_index(int(np.argmax(out.prob)), out.prob.shape)
+        margin, out = best
+        peak = self._confidence(out, margin)
+        i, j = np.unravel_index(int(np.argmax(out.logits[1] - out.logits[0])), out.prob.shape)
         x, y, bw, bh = (float(v) for v in out.boxes[i, j])
         center = (x + bw / 2 - HALF, y + bh / 2 - HALF)
         scale = math.sqrt(bw * bh / self.aspect0) / PATCH_SIZE if self.config.siamese.seed_scale else None

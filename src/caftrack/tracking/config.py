@@ -392,7 +392,11 @@ class RecoveryConfig(Section):
     enabled: bool = setting(False)
     threshold: float = setting(0.3, 0.0, 1.0)
     frames: int = setting(5, 1, 10_000)
+    #: a find is taken if its score (the finding classifier's confidence there) is at least this
     min_score: float = setting(0.5, 0.0, 1.0)
+    #: ... and at least gain x that classifier's confidence at the current prediction (its
+    #: ``presence``): a far place must look clearly more like the target than the near one
+    gain: float = setting(1.0, 1.0, 100.0)
     #: share of the particles drawn around a find
     fraction: float = setting(0.5, 0.0, 1.0)
     #: most search crops per frame-wide search (larger crops when the frame needs more)

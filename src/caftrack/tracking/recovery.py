@@ -6,7 +6,9 @@ distractor, nothing brings the tracker back. :class:`Recovery` watches the max f
 of Eq. (8): when it has stayed below ``threshold`` for ``frames`` frames in a row the target is
 *lost*, and on every frame while it is lost the classifiers that can search the whole frame
 (:meth:`caftrack.classifiers.base.Classifier.redetect`: the Siamese one) do. If the best find
-scores at least ``min_score`` (its own confidence: NanoTrack's foreground probability), the
+scores at least ``min_score`` (the finding classifier's confidence there) and at least ``gain``
+times that classifier's confidence at the current prediction (its ``presence``: a far place must
+look clearly more like the target than the near one, or a look-alike would pull the box off), the
 prediction moves there before the classifiers look (:meth:`caftrack.tracking.motion.MotionModel.relocate`)
 and ``fraction`` of the particles are drawn around it; the fusion then decides, as on any frame.
 
@@ -42,8 +44,11 @@ class Recovery:
         if not (s.enabled and self.lost):
             return None
         size = state_to_box(previous)[2:]
-        finds = [p for c in classifiers if (p := c.redetect(view, size, s.max_crops)) is not None]
-        finds = [p for p in finds if p.score is not None and p.score >= s.min_score]
+        finds = []
+        for c in classifiers:
+            p = c.redetect(view, size, s.max_crops)
+            if p is not None and p.score is not None and p.score >= max(s.min_score, s.gain * c.presence):
+                finds.append(p)
         return max(finds, key=lambda p: float(p.score or 0.0)) if finds else None
 
     def observe(self, confidence: float) -> None:
