@@ -5,7 +5,7 @@ import pytest
 import torch
 
 from caftrack.tracking.config import FUSION_MODES, CAFConfig
-from caftrack.tracking.fusion import adaptive_weights, fuse, fusion_weights, state_mean_variance, top_count
+from caftrack.tracking.fusion import adaptive_weights, fuse, fusion_weights, gated, state_mean_variance, top_count
 
 
 def _states(xs):
@@ -114,7 +114,8 @@ def test_eq8_with_a_gate_multiplies_by_that_classifiers_confidence():
     plain = [0.5 * 0.2 + 0.25 * 0.6 + 0.25 * 1.0, 0.5 * 0.9 + 0.25 * 0.1, 0.5]
     assert fuse(conf, w).tolist() == pytest.approx(plain)
     # gate = classifier 2: a particle it rejects (c = 0) cannot win, whatever the others say
-    assert fuse(conf, w, gate=2).tolist() == pytest.approx([plain[0] * 1.0, 0.0, plain[2] * 0.5])
+    assert gated(fuse(conf, w), conf, 2).tolist() == pytest.approx([plain[0] * 1.0, 0.0, plain[2] * 0.5])
+    assert gated(fuse(conf, w), conf, None).tolist() == pytest.approx(plain)
 
 
 def test_gate_must_be_one_of_the_classifiers():

@@ -89,10 +89,11 @@ class FrameView:
 class LearnStep:
     """What the tracker tells its classifiers when a frame is learned from.
 
-    ``fine_tune``: the max fused confidence is below tau (III.C): classifiers trained on samples
-    (the auto-encoders) fine-tune now. ``states``: the frame's particles; ``best``: the index of
-    the particle the estimate is, or ``None`` if a :class:`Refiner` changed it. ``confidence``:
-    the max fused confidence.
+    ``fine_tune``: the max fused confidence of Eq. (8) is below tau (III.C): classifiers trained on
+    samples (the auto-encoders) fine-tune now. ``states``: the frame's particles; ``best``: the
+    index of the particle the estimate is, or ``None`` if a :class:`Refiner` changed it.
+    ``confidence``: the tracker's confidence, the max fused confidence (times the gate
+    classifier's with caf-plus's ``fusion.gate``).
     """
 
     fine_tune: bool

@@ -67,8 +67,12 @@ def fusion_weights(settings: FusionConfig, states: torch.Tensor, confidences: to
     return w / w.sum()
 
 
-def fuse(confidences: torch.Tensor, weights: torch.Tensor, gate: int | None = None) -> torch.Tensor:
-    """Eq. (8): ``c_i = sum_j a_j c_i^j`` for ``(M, N)`` confidences and ``(M,)`` weights; with
-    ``gate`` (caf-plus's ``fusion.gate``) times that classifier's ``c_i^gate``."""
-    fused = (weights.to(confidences.dtype)[:, None] * confidences).sum(0)
+def fuse(confidences: torch.Tensor, weights: torch.Tensor) -> torch.Tensor:
+    """Eq. (8): ``c_i = sum_j a_j c_i^j`` for ``(M, N)`` confidences and ``(M,)`` weights."""
+    return (weights.to(confidences.dtype)[:, None] * confidences).sum(0)
+
+
+def gated(fused: torch.Tensor, confidences: torch.Tensor, gate: int | None) -> torch.Tensor:
+    """caf-plus's ``fusion.gate``: the fused confidence of Eq. (8) times classifier ``gate``'s own
+    (a particle it rejects cannot win); ``fused`` itself when ``gate`` is None (the paper)."""
     return fused if gate is None else fused * confidences[gate]

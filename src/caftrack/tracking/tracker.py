@@ -32,7 +32,7 @@ from ..foundation.boxes import Box, validate_box
 from ..foundation.errors import CaftrackError, ConfigError, FrameError
 from ..foundation.interface import Tracker, TrackResult, check_frame
 from .config import CLASSIFIERS, FUSION_MODES, CAFConfig
-from .fusion import fuse, fusion_weights
+from .fusion import fuse, fusion_weights, gated
 from .malloc_tuning import keep_frame_buffers
 from .motion import MotionModel
 from .particle_filter import ParticleFilter
@@ -160,14 +160,15 @@ class CAFTracker(Tracker):
             conf[i] = self._classifiers[i].score(view, states)
             clock.lap(f"score_{self.classifier_names[i]}")
         weights = fusion_weights(self.config.fusion, states, conf)  # Eq. (1)-(5)
-        fused = fuse(conf, weights, self._gate)  # Eq. (8)
-        best = self._pf.observe(fused, self.config.particles.likelihood_sigma)  # Eq. (9), (11), max weight
-        confidence = float(fused.max())
+        fused = fuse(conf, weights)  # Eq. (8); tau is on its max (III.C)
+        final = gated(fused, conf, self._gate)  # caf-plus: times the gate classifier's confidence
+        best = self._pf.observe(final, self.config.particles.likelihood_sigma)  # Eq. (9), (11), max weight
+        confidence = float(final.max())
         estimate = states[best].clone()
         for r in self._refiners:
             r.refine(view, previous, estimate, self._pf.states)
         clock.lap("fusion")
-        step = LearnStep(confidence < self.config.update.threshold, states,
+        step = LearnStep(float(fused.max()) < self.config.update.threshold, states,
                          None if self._refiners else best, confidence)
         updated = self._learn(view, estimate, step, running)
         self._recovery.observe(confidence)
