@@ -146,12 +146,8 @@ class CAFTracker(Tracker):
         self._frames += 1
         view = self._view(frame, self._frames)
         previous = self._estimate
-        view.prediction = self._motion.predict(previous)
         running = [self._classifiers[i] for i in self._running]
-        find = self._recovery.search(view, running, previous)  # lost: look over the whole frame
-        if find is not None:
-            view.prediction = self._motion.relocate(view.prediction, find)
-        proposals = [p for c in running if (p := c.look(view)) is not None] + ([find] if find else [])
+        proposals = self._look(view, previous, running)
         clock.lap("look")
         states = self._motion.propagate(self._pf, previous, proposals)  # importance sampling (III.C)
         clock.lap("propagate")
@@ -176,10 +172,17 @@ class CAFTracker(Tracker):
         self._estimate = estimate
         clock.lap("learn")
         info: dict[str, object] = {f"weight_{n}": float(w) for n, w in zip(self.classifier_names, weights)}
-        info["updated"] = updated
-        info["lost"] = self._recovery.lost
-        info["timings"] = clock.total()
+        info.update(updated=updated, lost=self._recovery.lost, timings=clock.total())
         return TrackResult(box=state_to_box(estimate), confidence=confidence, info=info)
+
+    def _look(self, view: FrameView, previous: torch.Tensor, running: list[Classifier]) -> list:
+        """The prediction (moved to a whole-frame find while the target is lost), then every
+        classifier's look around it: the proposals to seed particles at."""
+        view.prediction = self._motion.predict(previous)
+        find = self._recovery.search(view, running, previous)
+        if find is not None:
+            view.prediction = self._motion.relocate(view.prediction, find)
+        return [p for c in running if (p := c.look(view)) is not None] + ([find] if find else [])
 
     def _learn(self, view: FrameView, estimate: torch.Tensor, step: LearnStep, running: list[Classifier]) -> bool:
         """The update policy (III.C): below caf-plus's gate, or while the target is lost with
