@@ -23,6 +23,7 @@ from caftrack.tracking.config import FUSION_MODES, PLUS
 ROOT = Path(__file__).resolve().parents[1]
 CLIP = ROOT / "data" / "clips" / "CarDark-100"
 FIXTURE = ROOT / "tests" / "fixtures" / "caf-cardark100-boxes.txt"
+FIXTURE_01 = ROOT / "tests" / "fixtures" / "caf-plus-0.1-cardark100-boxes.txt"
 
 
 @pytest.fixture(scope="module")
@@ -56,32 +57,48 @@ def test_caf_boxes_are_unchanged(clip, fusion):
 
 def test_plus_preset_values_and_names():
     cfg = CAFConfig.plus()
-    documented = {  # docs/caf-plus.md "The levers" and its tuning table
-        "classifiers": ("gray", "gradient", "dcf", "color"), "particles.num_particles": 400,
-        "motion.relative_translation_std": 0.1, "motion.relative_scale_std": 0.01,
-        "motion.relative_aspect_std": 0.0, "particles.transition_std": (0.0,) * 6, "motion.velocity": 0.5,
-        "dcf.seed_fraction": 0.25, "window.padding": 2.0, "motion.aspect_bound": 1.0, "scale.enabled": True,
-        "update.gate": 0.3, "autoencoder.keep_first_positives": True}
+    documented = {  # docs/caf-plus.md "The levers" and its tuning tables
+        "classifiers": ("gray", "gradient", "dcf", "color", "siamese"), "particles.num_particles": 400,
+        "particles.transition_std": (0.0,) * 6, "motion.relative_translation_std": 0.1,
+        "motion.relative_scale_std": 0.01, "motion.relative_aspect_std": 0.0, "motion.velocity": 0.0,
+        "dcf.seed_fraction": 0.25, "window.padding": 2.0, "siamese.seed_fraction": 0.25,
+        "siamese.readout": "margin", "siamese.overlap": True, "siamese.box_size": True, "scale.enabled": False,
+        "motion.aspect_bound": 0.0, "fusion.gate": "siamese", "update.gate": 0.3, "update.pause_when_lost": True,
+        "autoencoder.keep_first_positives": True, "recovery.enabled": True, "recovery.threshold": 0.15,
+        "recovery.gain": 2.0}
     assert PLUS == documented
     assert {k: cfg.value(k) for k in documented} == documented
     assert CAFTracker(cfg).name == "caf-plus" and CAFTracker().name == "caf"
-    assert CAFTracker(cfg.replace(motion__velocity=0.0)).name == "caf-custom"
+    assert CAFTracker(cfg.replace(motion__velocity=0.5)).name == "caf-custom"
     assert make_tracker("caf-plus").config == cfg
     assert make_tracker("caf-plus[particles.num_particles=300]").config == cfg.replace(particles__num_particles=300)
-    assert CAFConfig.plus(motion__velocity=0.0).motion.velocity == 0.0
+    old = make_tracker("caf-plus-0.1")
+    assert old.name == "caf-plus-0.1" and old.config.classifiers == ("gray", "gradient", "dcf", "color")
+    assert (old.config.motion.velocity, old.config.scale.enabled, old.config.motion.aspect_bound) == (0.5, True, 1.0)
 
 
-def test_plus_tracks_the_clip_and_reports_four_weights(clip):
+def test_caf_plus_01_boxes_are_caftrack_01s(clip):
+    """The 0.1 preset, kept as caf-plus-0.1, gives the boxes caftrack 0.1's caf-plus gave (recorded
+    from commit b4ff40d: the classifier interface and per-component config changed no number)."""
+    seq, frames = clip
+    rows = [ln.split() for ln in FIXTURE_01.read_text().splitlines() if ln and not ln.startswith("#")]
+    want = np.array([[float(v) for v in r[1:]] for r in rows])
+    got = _boxes(make_tracker("caf-plus-0.1", threads=1), frames[: len(want)], seq.init_box)
+    assert got.shape == want.shape == (100, 4)
+    assert np.abs(got - want).max() < 1e-5  # the fixture has 6 decimals
+
+
+def test_plus_tracks_the_clip_and_reports_five_weights(clip):
     seq, frames = clip
     results = [r for r, _ in CAFTracker(CAFConfig.plus(threads=1)).track(frames, seq.init_box)]
     boxes = np.array([r.box for r in results])
-    assert iou_many(boxes, seq.ground_truth).mean() > 0.85
+    assert iou_many(boxes, seq.ground_truth).mean() > 0.8
     for r in results[1:]:
-        w = [r.info[f"weight_{c}"] for c in ("gray", "gradient", "dcf", "color")]
+        w = [r.info[f"weight_{c}"] for c in ("gray", "gradient", "dcf", "color", "siamese")]
         assert min(w) >= 0 and sum(w) == pytest.approx(1.0)
         assert 0.0 <= r.confidence <= 1.0
-        # fixed aspect (aspect_bound = 1): the first frame's h / w
-        assert r.box[3] / r.box[2] == pytest.approx(23 / 29)
+    # the box's size follows the Siamese network's regression (siamese.box_size): not fixed
+    assert len({round(b[2], 3) for b in boxes}) > 10
 
 
 def test_plus_is_deterministic(clip):

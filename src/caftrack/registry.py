@@ -32,7 +32,7 @@ from typing import Any, Callable, Literal
 
 from .foundation.errors import CaftrackError, ConfigError
 from .foundation.interface import Tracker
-from .tracking.config import FUSION_MODES
+from .tracking.config import FUSION_MODES, PLUS_01
 
 Factory = Callable[..., Tracker]
 Family = Literal["caf", "opencv", "nanotrack"]
@@ -63,7 +63,9 @@ ENTRIES: dict[str, Entry] = {
     "caf-average": Entry("caf", FUSION_MODES["average"], "paper", "CAF with fixed 0.5/0.5 fusion"),
     "caf-gray": Entry("caf", FUSION_MODES["gray"], "paper", "CAF with the gray-image network only (DLT-like)"),
     "caf-gradient": Entry("caf", FUSION_MODES["gradient"], "paper", "CAF with the gradient-image network only"),
-    "caf-plus": Entry("caf", {}, "plus", "CAF+: four classifiers fused, size-relative motion, scale filter"),
+    "caf-plus": Entry("caf", {}, "plus", "CAF+: five classifiers fused (NanoTrack's Siamese network among them), "
+                      "size-relative motion, recovery after loss"),
+    "caf-plus-0.1": Entry("caf", PLUS_01, "paper", "caftrack 0.1's caf-plus: four classifiers, DSST scale, no recovery"),
     **{f"opencv-{k}": Entry("opencv", {"kind": k}, description=f"OpenCV {k}") for k in _OPENCV_KINDS},
     "nanotrack": Entry("nanotrack", {}, description="NanoTrack v2 run by caftrack (cv2.TrackerNano's steps)"),
 }

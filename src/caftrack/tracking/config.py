@@ -568,20 +568,42 @@ FUSION_MODES: dict[str, dict[str, Any]] = {
     "gradient": {"fusion.rule": "fixed", "fusion.weights": (0.0, 1.0)},
 }
 
-#: the caf-plus preset: CAFConfig.plus() = CAFConfig().replace(**PLUS). Each value's reason and
-#: its ablation are in docs/caf-plus.md.
+#: the caf-plus preset: CAFConfig.plus() = CAFConfig().replace(**PLUS). Each value's reason, the
+#: tuning split it was chosen on (docs/splits.md) and its ablation are in docs/caf-plus.md.
 PLUS: dict[str, Any] = {
-    "classifiers": ("gray", "gradient", "dcf", "color"),
+    # M = 5: the paper's two auto-encoder classifiers, the correlation filter, the colour model
+    # and NanoTrack v2's Siamese network
+    "classifiers": ("gray", "gradient", "dcf", "color", "siamese"),
     "particles.num_particles": 400,
     "particles.transition_std": (0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
     "motion.relative_translation_std": 0.1,
     "motion.relative_scale_std": 0.01,
     "motion.relative_aspect_std": 0.0,
-    "motion.velocity": 0.5,
-    "motion.aspect_bound": 1.0,
+    "motion.velocity": 0.0,  # 0.1's 0.5 followed the background on panning cameras (docs/caf-plus.md)
     "dcf.seed_fraction": 0.25,
     "window.padding": 2.0,
-    "scale.enabled": True,
+    "siamese.seed_fraction": 0.25,
+    "siamese.readout": "margin",
+    "siamese.overlap": True,
+    "siamese.box_size": True,  # the network's regressed size replaces the DSST scale filter ...
+    "scale.enabled": False,
+    "motion.aspect_bound": 0.0,  # ... and sets the aspect
+    "fusion.gate": "siamese",
     "update.gate": 0.3,
+    "update.pause_when_lost": True,
     "autoencoder.keep_first_positives": True,
+    "recovery.enabled": True,
+    "recovery.threshold": 0.15,
+    "recovery.gain": 2.0,
+}
+
+#: caftrack 0.1's caf-plus (registry name ``caf-plus-0.1``): M = 4 without the Siamese classifier,
+#: velocity 0.5, the DSST scale filter and a fixed aspect, no recovery; its boxes are 0.1's
+PLUS_01: dict[str, Any] = {
+    **{k: v for k, v in PLUS.items() if not k.startswith(("siamese.", "recovery.", "fusion.gate"))},
+    "classifiers": ("gray", "gradient", "dcf", "color"),
+    "motion.velocity": 0.5,
+    "scale.enabled": True,
+    "motion.aspect_bound": 1.0,
+    "update.pause_when_lost": False,
 }
