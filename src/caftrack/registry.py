@@ -65,7 +65,7 @@ ENTRIES: dict[str, Entry] = {
     "caf-gradient": Entry("caf", FUSION_MODES["gradient"], "paper", "CAF with the gradient-image network only"),
     "caf-plus": Entry("caf", {}, "plus", "CAF+: five classifiers fused (NanoTrack's Siamese network among them), "
                       "size-relative motion, recovery after loss"),
-    "caf-plus-0.1": Entry("caf", PLUS_01, "paper", "caftrack 0.1's caf-plus: four classifiers, DSST scale, no recovery"),
+    "caf-plus-0.1": Entry("caf", PLUS_01, "paper", "caftrack 0.1's caf-plus: four classifiers, DSST, no recovery"),
     **{f"opencv-{k}": Entry("opencv", {"kind": k}, description=f"OpenCV {k}") for k in _OPENCV_KINDS},
     "nanotrack": Entry("nanotrack", {}, description="NanoTrack v2 run by caftrack (cv2.TrackerNano's steps)"),
 }
