@@ -16,7 +16,7 @@ OpenCV's ``HOGDescriptor`` gives block descriptors of detection windows and scik
 ``hog`` per-block vectors; neither gives this dense per-cell map, so it is written here on
 NumPy and OpenCV primitives (``cv2.Sobel``, ``cv2.cartToPolar``). Differences from ``fhog``
 (hard spatial binning into cells instead of bilinear; border cells normalised with replicated
-energies) are documented in docs/caf-plus.md.
+energies) are documented in docs/caf-plus-0.1.md.
 """
 
 from __future__ import annotations
