@@ -110,7 +110,7 @@ def test_dotted_and_keyword_forms_and_canonical_names():
     a = parse("caf-plus[motion.velocity=0,dcf.seed_fraction=0.2]")
     b = parse("caf-plus[dcf.seed_fraction=0.20,motion.velocity=0.0]")
     assert a.name == b.name == "caf-plus[dcf.seed_fraction=0.2,motion.velocity=0.0]"
-    assert parse("caf-plus[classifiers=(gray,dcf)]").name == "caf-plus[classifiers=(gray,dcf)]"
+    assert parse("caf-plus[classifiers=(gray,dcf,siamese)]").name == "caf-plus[classifiers=(gray,dcf,siamese)]"
 
 
 def dataclasses_error():

@@ -21,6 +21,8 @@ from caftrack.tracking.warping import box_to_state
 CLIP = Path(__file__).resolve().parents[1] / "data" / "clips" / "CarDark-100"
 W, H = 320, 240
 M5 = {"classifiers": ("gray", "gradient", "dcf", "color", "siamese"), "siamese.seed_fraction": 0.25}
+#: the read-out of the probability alone (the preset reads the margin times the IoU)
+PROB = {"siamese.readout": "prob", "siamese.overlap": False}
 
 
 def _car() -> np.ndarray:
@@ -51,8 +53,8 @@ def _scene(places) -> tuple[list[np.ndarray], list[tuple[float, float, float, fl
     return frames, boxes
 
 
-def _siamese(frame, box):
-    cfg = CAFConfig.plus(**M5)
+def _siamese(frame, box, **settings):
+    cfg = CAFConfig.plus(**M5, **(settings or PROB))
     cls = classifier_class("siamese")
     clf = cls("siamese", cfg, torch.Generator().manual_seed(0), cls.load(cfg, ("siamese",)))
     clf.start(FrameView(frame), box)
@@ -90,25 +92,26 @@ def test_readout_peaks_where_the_target_is_pasted(shift):
 def test_overlap_readout_prefers_the_right_size():
     (f0, f1), (b0, b1) = _scene([(100, 90), (110, 95)])
     clf = _siamese(f0, b0)
-    clf.config = CAFConfig.plus(**M5, **{"siamese.overlap": True})
+    clf.config = CAFConfig.plus(**M5, **{**PROB, "siamese.overlap": True})
     view = FrameView(f1, 2)
     view.prediction = box_to_state(b0)
     clf.look(view)
     truth = box_to_state(b1)
     sizes = truth.repeat(3, 1)
     sizes[:, 2] *= torch.tensor([0.5, 1.0, 2.0], dtype=torch.float64)
-    prob = CAFConfig.plus(**M5).siamese
     conf = clf.score(view, sizes).numpy()
     assert conf[1] > 0.6 and conf[1] > 1.5 * conf[0] and conf[1] > 1.5 * conf[2]
-    clf.config = CAFConfig.plus(**M5)
-    assert prob.readout == "prob"
+    clf.config = CAFConfig.plus(**M5, **PROB)
     same = clf.score(view, sizes).numpy()  # the probability alone ignores the size
     assert np.allclose(same, same[1])
 
 
 def test_redetect_finds_the_target_anywhere_in_the_frame():
     (f0, f1), (b0, b1) = _scene([(20, 20), (240, 170)])
-    clf = _siamese(f0, b0)
+    clf = _siamese(f0, b0, **{"siamese.readout": "margin"})  # the preset's: finds on the margin's scale
+    first = FrameView(f0, 1)
+    first.prediction = box_to_state(b0)
+    clf.look(first)  # sets the margin's reference peak
     view = FrameView(f1, 2)
     find = clf.redetect(view, (b0[2], b0[3]), max_crops=16)
     truth = box_to_state(b1)
@@ -142,7 +145,7 @@ def _path():
 def test_recovery_finds_the_target_after_it_vanished_and_came_back_elsewhere():
     frames, boxes = _scene(_path())
     on = _track(_variant(**RECOVER), frames, boxes[0])
-    off = _track(_variant(), frames, boxes[0])
+    off = _track(_variant(**{"recovery.enabled": "false"}), frames, boxes[0])
     gt = np.array(boxes[-14:])
     iou_on = iou_many(np.array([r.box for r in on[-14:]]), gt)
     iou_off = iou_many(np.array([r.box for r in off[-14:]]), gt)
