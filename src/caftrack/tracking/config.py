@@ -588,7 +588,8 @@ PLUS: dict[str, Any] = {
     "siamese.box_size": True,  # the network's regressed size replaces the DSST scale filter ...
     "scale.enabled": False,
     "motion.aspect_bound": 0.0,  # ... and sets the aspect
-    "fusion.gate": "siamese",
+    # no fusion.gate: it won 0.044 AUC on the tuning split (MotorRolling, Skiing) and lost 0.027 on
+    # the validation split, so it is not kept (docs/caf-plus.md "Validation of the tuned preset")
     "update.gate": 0.3,
     "update.pause_when_lost": True,
     "autoencoder.keep_first_positives": True,
