@@ -226,6 +226,11 @@ class FusionConfig(Section):
     #: a classifier whose confidence multiplies the fused confidence of Eq. (8) (a product with
     #: one expert: a particle it rejects cannot win whatever the others say); "" = none (the paper)
     gate: str = setting("", kind=str)
+    #: a classifier whose confidence multiplies the fused confidence in the tracker's confidence
+    #: only (the update gate's and recovery's signal of loss), not in the particles' likelihood:
+    #: the gate's loss signal without its vote; "" = none (the paper). Ignored with ``gate`` set
+    #: (the gated confidence is already that product)
+    signal: str = setting("", kind=str)
 
     def check(self) -> None:
         if self.rule == "fixed" and not sum(self.weights) > 0:
@@ -462,8 +467,10 @@ class CAFConfig(Section):
 
     def check(self) -> None:
         m = len(self.classifiers)
-        if self.fusion.gate and self.fusion.gate not in self.classifiers:
-            raise ConfigError(f"fusion.gate {self.fusion.gate!r} is not one of the classifiers {self.classifiers}")
+        for key in ("gate", "signal"):
+            name = getattr(self.fusion, key)
+            if name and name not in self.classifiers:
+                raise ConfigError(f"fusion.{key} {name!r} is not one of the classifiers {self.classifiers}")
         if self.fusion.rule == "fixed" and len(self.fusion.weights) != m:
             raise ConfigError(f"fusion.weights takes one weight per classifier ({m}), got {len(self.fusion.weights)}")
         n_top = self.fusion.top_fraction * self.particles.num_particles
@@ -601,7 +608,7 @@ PLUS: dict[str, Any] = {
 #: caftrack 0.1's caf-plus (registry name ``caf-plus-0.1``): M = 4 without the Siamese classifier,
 #: velocity 0.5, the DSST scale filter and a fixed aspect, no recovery; its boxes are 0.1's
 PLUS_01: dict[str, Any] = {
-    **{k: v for k, v in PLUS.items() if not k.startswith(("siamese.", "recovery.", "fusion.gate"))},
+    **{k: v for k, v in PLUS.items() if not k.startswith(("siamese.", "recovery.", "fusion."))},
     "classifiers": ("gray", "gradient", "dcf", "color"),
     "motion.velocity": 0.5,
     "scale.enabled": True,

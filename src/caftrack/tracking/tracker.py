@@ -101,8 +101,9 @@ class CAFTracker(Tracker):
         for cls in dict.fromkeys(self._classes):
             names = tuple(self.classifier_names[i] for i in self._running if self._classes[i] is cls)
             self._resources[cls] = cls.load(self.config, names)
-        gate = self.config.fusion.gate
+        gate, signal = self.config.fusion.gate, self.config.fusion.signal or self.config.fusion.gate
         self._gate = self.classifier_names.index(gate) if gate else None
+        self._signal = self.classifier_names.index(signal) if signal else None
         self._frame_shape: tuple[int, int] | None = None
 
     def _view(self, frame: np.ndarray, number: int) -> FrameView:
@@ -159,7 +160,7 @@ class CAFTracker(Tracker):
         fused = fuse(conf, weights)  # Eq. (8); tau is on its max (III.C)
         final = gated(fused, conf, self._gate)  # caf-plus: times the gate classifier's confidence
         best = self._pf.observe(final, self.config.particles.likelihood_sigma)  # Eq. (9), (11), max weight
-        confidence = float(final.max())
+        confidence = float(gated(fused, conf, self._signal).max())  # the signal of loss
         estimate = states[best].clone()
         for r in self._refiners:
             r.refine(view, previous, estimate, self._pf.states)
