@@ -118,9 +118,11 @@ def test_eq8_with_a_gate_multiplies_by_that_classifiers_confidence():
     assert gated(fuse(conf, w), conf, None).tolist() == pytest.approx(plain)
 
 
-def test_gate_must_be_one_of_the_classifiers():
+def test_gate_and_signal_must_be_one_of_the_classifiers():
     from caftrack.foundation.errors import ConfigError
 
     with pytest.raises(ConfigError, match="fusion.gate 'siamese' is not one of the classifiers"):
         CAFConfig().replace(**{"fusion.gate": "siamese"})
     assert CAFConfig().replace(classifiers=("gray", "siamese"), fusion__gate="siamese").fusion.gate == "siamese"
+    with pytest.raises(ConfigError, match="fusion.signal 'dcf' is not one of the classifiers"):
+        CAFConfig().replace(**{"fusion.signal": "dcf"})

@@ -173,3 +173,20 @@ def test_recovery_is_deterministic_and_off_by_default_in_the_paper_config():
     assert a == b
     assert not CAFConfig().recovery.enabled and not CAFConfig().update.pause_when_lost
     assert "siamese" not in CAFTracker().classifier_names
+
+
+def test_the_loss_signal_alone_lets_recovery_work_without_the_gates_vote():
+    """fusion.signal = siamese: the Siamese confidence multiplies the tracker's confidence (the
+    signal of loss) but not the particles' likelihood. Without it (and without the gate) the
+    other classifiers stay confident on the empty background and the loss is never seen."""
+    frames, boxes = _scene(_path())
+    base = {**M5, **GATED, **RECOVER, "fusion.gate": ""}
+    name = "caf-plus[" + ",".join(f"{k}={v}".replace("'", "").replace(" ", "") for k, v in base.items())
+    signal = _track(name + ",fusion.signal=siamese]", frames, boxes[0])
+    blind = _track(name + "]", frames, boxes[0])
+    gt = np.array(boxes[-14:])
+    assert iou_many(np.array([r.box for r in signal[-14:]]), gt)[-8:].mean() > 0.6
+    assert any(r.info["lost"] for r in signal[12:26])
+    assert not any(r.info["lost"] for r in blind[1:])
+    # the likelihood is the same: until the car vanishes the two trackers give the same boxes
+    assert [r.box for r in signal[:12]] == [r.box for r in blind[:12]]
