@@ -63,7 +63,7 @@ def test_plus_preset_values_and_names():
         "motion.relative_scale_std": 0.01, "motion.relative_aspect_std": 0.0, "motion.velocity": 0.0,
         "dcf.seed_fraction": 0.25, "window.padding": 2.0, "siamese.seed_fraction": 0.25,
         "siamese.readout": "margin", "siamese.overlap": True, "siamese.box_size": True, "scale.enabled": False,
-        "motion.aspect_bound": 0.0, "update.gate": 0.3, "update.pause_when_lost": True,
+        "motion.aspect_bound": 0.0, "fusion.signal": "siamese", "update.gate": 0.3, "update.pause_when_lost": True,
         "autoencoder.keep_first_positives": True, "recovery.enabled": True, "recovery.threshold": 0.15,
         "recovery.gain": 2.0}
     assert PLUS == documented

@@ -596,7 +596,9 @@ PLUS: dict[str, Any] = {
     "scale.enabled": False,
     "motion.aspect_bound": 0.0,  # ... and sets the aspect
     # no fusion.gate: it won 0.044 AUC on the tuning split (MotorRolling, Skiing) and lost 0.027 on
-    # the validation split, so it is not kept (docs/caf-plus.md "Validation of the tuned preset")
+    # the validation split, so it is not kept; its loss signal is (docs/caf-plus.md "The loss signal"):
+    # without it the fused confidence never falls below recovery.threshold and recovery never runs
+    "fusion.signal": "siamese",
     "update.gate": 0.3,
     "update.pause_when_lost": True,
     "autoencoder.keep_first_positives": True,
