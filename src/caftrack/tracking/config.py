@@ -389,7 +389,7 @@ class SiameseConfig(Section):
 
 @dataclass(frozen=True)
 class RecoveryConfig(Section):
-    """Recovery after loss (:mod:`caftrack.tracking.recovery`): when the fused confidence stays
+    """Recovery after loss (:mod:`caftrack.tracking.recovery`): when the tracker's confidence stays
     below ``threshold`` for ``frames`` frames, the classifiers that can search the whole frame
     (the Siamese one) do, and the prediction moves to the best find above ``min_score``."""
 

@@ -2,8 +2,10 @@
 
 The paper's particle filter only searches near its last estimate (III.C), and so do caf-plus's
 window classifiers: once the target has gone behind something, out of view or off with a
-distractor, nothing brings the tracker back. :class:`Recovery` watches the max fused confidence
-of Eq. (8): when it has stayed below ``threshold`` for ``frames`` frames in a row the target is
+distractor, nothing brings the tracker back. :class:`Recovery` watches the tracker's confidence
+(the max fused confidence of Eq. (8), times the ``fusion.signal`` classifier's confidence when one
+is set: caf-plus's Siamese one; Eq. (8) alone stays high on background when the other classifiers
+have learned it): when it has stayed below ``threshold`` for ``frames`` frames in a row the target is
 *lost*, and on every frame while it is lost the classifiers that can search the whole frame
 (:meth:`caftrack.classifiers.base.Classifier.redetect`: the Siamese one) do. If the best find
 scores at least ``min_score`` (the finding classifier's confidence there) and at least ``gain``
