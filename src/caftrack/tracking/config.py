@@ -231,6 +231,10 @@ class FusionConfig(Section):
     #: the gate's loss signal without its vote; "" = none (the paper). Ignored with ``gate`` set
     #: (the gated confidence is already that product)
     signal: str = setting("", kind=str)
+    #: the gate's power is the gate classifier's ``presence`` in this frame (its confidence at
+    #: its own best place, in [0, 1]) instead of 1: a network that sees the target clearly vetoes,
+    #: one that does not (a dark frame, a target it no longer recognises) has no say
+    gate_by_presence: bool = setting(False)
 
     def check(self) -> None:
         if self.rule == "fixed" and not sum(self.weights) > 0:

@@ -158,7 +158,7 @@ class CAFTracker(Tracker):
             clock.lap(f"score_{self.classifier_names[i]}")
         weights = fusion_weights(self.config.fusion, states, conf)  # Eq. (1)-(5)
         fused = fuse(conf, weights)  # Eq. (8); tau is on its max (III.C)
-        final = gated(fused, conf, self._gate)  # caf-plus: times the gate classifier's confidence
+        final = gated(fused, conf, self._gate, self._gate_power())  # times the gate classifier's confidence
         best = self._pf.observe(final, self.config.particles.likelihood_sigma)  # Eq. (9), (11), max weight
         confidence = float(gated(fused, conf, self._signal).max())  # the signal of loss
         estimate = states[best].clone()
@@ -175,6 +175,11 @@ class CAFTracker(Tracker):
         info: dict[str, object] = {f"weight_{n}": float(w) for n, w in zip(self.classifier_names, weights)}
         info.update(updated=updated, lost=self._recovery.lost, timings=clock.total())
         return TrackResult(box=state_to_box(estimate), confidence=confidence, info=info)
+
+    def _gate_power(self) -> float:
+        if self._gate is None or not self.config.fusion.gate_by_presence:
+            return 1.0
+        return float(min(max(self._classifiers[self._gate].presence, 0.0), 1.0))
 
     def _look(self, view: FrameView, previous: torch.Tensor, running: list[Classifier]) -> list:
         """The prediction (moved to a whole-frame find while the target is lost), then every
