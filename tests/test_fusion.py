@@ -116,6 +116,10 @@ def test_eq8_with_a_gate_multiplies_by_that_classifiers_confidence():
     # gate = classifier 2: a particle it rejects (c = 0) cannot win, whatever the others say
     assert gated(fuse(conf, w), conf, 2).tolist() == pytest.approx([plain[0] * 1.0, 0.0, plain[2] * 0.5])
     assert gated(fuse(conf, w), conf, None).tolist() == pytest.approx(plain)
+    # fusion.gate_by_presence: the gate's power is its presence; 0.25 -> c ** 0.25, 0 -> no gate
+    assert gated(fuse(conf, w), conf, 2, 0.25).tolist() == pytest.approx(
+        [plain[0] * 1.0, 0.0, plain[2] * 0.5 ** 0.25])
+    assert gated(fuse(conf, w), conf, 2, 0.0).tolist() == pytest.approx(plain)
 
 
 def test_gate_and_signal_must_be_one_of_the_classifiers():
