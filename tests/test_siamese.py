@@ -183,7 +183,7 @@ def test_the_loss_signal_alone_lets_recovery_work_without_the_gates_vote():
     base = {**M5, **GATED, **RECOVER, "fusion.gate": ""}
     name = "caf-plus[" + ",".join(f"{k}={v}".replace("'", "").replace(" ", "") for k, v in base.items())
     signal = _track(name + ",fusion.signal=siamese]", frames, boxes[0])
-    blind = _track(name + "]", frames, boxes[0])
+    blind = _track(name + ",fusion.signal=]", frames, boxes[0])
     gt = np.array(boxes[-14:])
     assert iou_many(np.array([r.box for r in signal[-14:]]), gt)[-8:].mean() > 0.6
     assert any(r.info["lost"] for r in signal[12:26])
