@@ -92,8 +92,8 @@ class LearnStep:
     ``fine_tune``: the max fused confidence of Eq. (8) is below tau (III.C): classifiers trained on
     samples (the auto-encoders) fine-tune now. ``states``: the frame's particles; ``best``: the
     index of the particle the estimate is, or ``None`` if a :class:`Refiner` changed it.
-    ``confidence``: the tracker's confidence, the max fused confidence (times the gate
-    classifier's with caf-plus's ``fusion.gate``).
+    ``confidence``: the tracker's confidence, the max fused confidence (times the
+    ``fusion.gate`` or ``fusion.signal`` classifier's confidence when one is set).
     """
 
     fine_tune: bool

@@ -82,6 +82,7 @@ from __future__ import annotations
 import hashlib
 import time
 from dataclasses import dataclass, field
+from functools import cached_property
 from importlib import resources
 from pathlib import Path
 from typing import Any, NamedTuple
@@ -286,6 +287,12 @@ class SearchOutput:
     params: NanoTrackParams
     logits: np.ndarray = field(repr=False)
     seconds: dict[str, float] = field(default_factory=dict, repr=False)
+
+    @cached_property
+    def margin(self) -> np.ndarray:
+        """The classification logits' margin per cell, foreground minus background ``(16, 16)``
+        (the probability is its sigmoid; unlike the probability it does not saturate)."""
+        return self.logits[1] - self.logits[0]
 
     def image_to_map(self, points: np.ndarray) -> np.ndarray:
         """Image points ``(N, 2)`` -> map coordinates ``(N, 2)`` (col, row); see :class:`CropGeometry`."""

@@ -90,16 +90,20 @@ class SiameseClassifier(Classifier):
         assert view.prediction is not None
         _, _, w, h = state_to_box(view.prediction)
         self.out = self._search(view, (float(view.prediction[0]), float(view.prediction[1])), (w, h))
-        self.peak = float((self.out.logits[1] - self.out.logits[0]).max())
+        self.peak = float(self.out.margin.max())
         self.reference.first(self.peak)
-        self.presence = self._confidence(self.out, self.peak)
+        self.presence = self._confidence(self.peak)
         s = self.config.siamese
         return self._proposal(self.out, s.seed_fraction, s.seed_std) if s.seed_fraction else None
 
-    def _confidence(self, out: SearchOutput, margin: float) -> float:
+    def _over_reference(self, margin):
+        """Margins (a number or an array) on the read-out's [0, 1] scale: over the reference peak, clipped."""
+        return np.clip(margin / self.reference.value, 0.0, 1.0)
+
+    def _confidence(self, margin: float) -> float:
         """The read-out's confidence for a peak: the margin over the reference, or the probability."""
         if self.config.siamese.readout == "margin":
-            return float(np.clip(margin / self.reference.value, 0.0, 1.0))
+            return float(self._over_reference(margin))
         return float(1.0 / (1.0 + np.exp(-margin)))
 
     def score(self, view, states):
@@ -107,8 +111,7 @@ class SiameseClassifier(Classifier):
         s = self.config.siamese
         centers = states[:, :2].numpy() + HALF
         if s.readout == "margin":
-            margin = bilinear(self.out.logits[1] - self.out.logits[0], self.out.image_to_map(centers), 0.0)
-            conf = np.clip(margin / self.reference.value, 0.0, 1.0)
+            conf = self._over_reference(bilinear(self.out.margin, self.out.image_to_map(centers), 0.0))
         else:
             conf = self.out.prob_at(centers, outside=0.0)
         if s.overlap:
@@ -132,14 +135,14 @@ class SiameseClassifier(Classifier):
             for ix in range(nx):
                 center = ((ix + 0.5) * W / nx, (iy + 0.5) * H / ny)
                 out = self._search(view, center, size)
-                peak = float((out.logits[1] - out.logits[0]).max())
+                peak = float(out.margin.max())
                 if best is None or peak > best[0]:
                     best = (peak, out)
         if best is None:
             return None
         margin, out = best
-        peak = self._confidence(out, margin)
-        i, j = np.unravel_index(int(np.argmax(out.logits[1] - out.logits[0])), out.prob.shape)
+        peak = self._confidence(margin)
+        i, j = np.unravel_index(int(np.argmax(out.margin)), out.margin.shape)
         x, y, bw, bh = (float(v) for v in out.boxes[i, j])
         center = (x + bw / 2 - HALF, y + bh / 2 - HALF)
         scale = math.sqrt(bw * bh / self.aspect0) / PATCH_SIZE if self.config.siamese.seed_scale else None

@@ -101,7 +101,8 @@ class CAFTracker(Tracker):
         for cls in dict.fromkeys(self._classes):
             names = tuple(self.classifier_names[i] for i in self._running if self._classes[i] is cls)
             self._resources[cls] = cls.load(self.config, names)
-        gate, signal = self.config.fusion.gate, self.config.fusion.signal or self.config.fusion.gate
+        gate = self.config.fusion.gate
+        signal = gate or self.config.fusion.signal  # with a gate, the gated confidence is the signal
         self._gate = self.classifier_names.index(gate) if gate else None
         self._signal = self.classifier_names.index(signal) if signal else None
         self._frame_shape: tuple[int, int] | None = None
