@@ -235,8 +235,16 @@ class FusionConfig(Section):
     #: its own best place, in [0, 1]) instead of 1: a network that sees the target clearly vetoes,
     #: one that does not (a dark frame, a target it no longer recognises) has no say
     gate_by_presence: bool = setting(False)
+    #: the ``signal`` classifier's confidence multiplies the likelihood (a gate) only while the
+    #: target is lost (the signal below recovery.threshold for recovery.frames frames): when the
+    #: fused estimate has disagreed with the network for that long, the classifiers that learn
+    #: online have likely learned the background, and the one that never learns (the Siamese
+    #: network, first-frame template) referees until the signal recovers
+    gate_while_lost: bool = setting(False)
 
     def check(self) -> None:
+        if self.gate_while_lost and not self.signal:
+            raise ConfigError("fusion.gate_while_lost needs fusion.signal (the classifier that gates)")
         if self.rule == "fixed" and not sum(self.weights) > 0:
             raise ConfigError("fusion.rule=fixed needs fusion.weights, one per classifier, not all 0")
         if self.rule != "fixed" and self.weights:

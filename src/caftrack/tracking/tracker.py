@@ -159,7 +159,7 @@ class CAFTracker(Tracker):
             clock.lap(f"score_{self.classifier_names[i]}")
         weights = fusion_weights(self.config.fusion, states, conf)  # Eq. (1)-(5)
         fused = fuse(conf, weights)  # Eq. (8); tau is on its max (III.C)
-        final = gated(fused, conf, self._gate, self._gate_power())  # times the gate classifier's confidence
+        final = gated(fused, conf, *self._likelihood_gate())  # times the gate classifier's confidence
         best = self._pf.observe(final, self.config.particles.likelihood_sigma)  # Eq. (9), (11), max weight
         confidence = float(gated(fused, conf, self._signal).max())  # the signal of loss
         estimate = states[best].clone()
@@ -177,10 +177,16 @@ class CAFTracker(Tracker):
         info.update(updated=updated, lost=self._recovery.lost, timings=clock.total())
         return TrackResult(box=state_to_box(estimate), confidence=confidence, info=info)
 
-    def _gate_power(self) -> float:
-        if self._gate is None or not self.config.fusion.gate_by_presence:
-            return 1.0
-        return float(min(max(self._classifiers[self._gate].presence, 0.0), 1.0))
+    def _likelihood_gate(self) -> tuple[int | None, float]:
+        """The classifier whose confidence multiplies Eq. (8) in the likelihood, and its power:
+        ``fusion.gate`` always (power = its presence with ``gate_by_presence``), the signal
+        classifier while the target is lost with ``fusion.gate_while_lost``, else none."""
+        f = self.config.fusion
+        if self._gate is None:
+            return (self._signal if f.gate_while_lost and self._recovery.lost else None), 1.0
+        if not f.gate_by_presence:
+            return self._gate, 1.0
+        return self._gate, float(min(max(self._classifiers[self._gate].presence, 0.0), 1.0))
 
     def _look(self, view: FrameView, previous: torch.Tensor, running: list[Classifier]) -> list:
         """The prediction (moved to a whole-frame find while the target is lost), then every
