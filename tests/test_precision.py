@@ -76,3 +76,33 @@ def test_bfloat16_training_is_deterministic_and_learns_like_float32(tmp_path):
         lo, hi = err["a"][ch]["holdout_mse"], err["f"][ch]["holdout_mse"]
         assert abs(lo - hi) < 0.1 * hi  # same recipe, same data: within 10% of float32's error
         assert lo < err["a"][ch]["mean_image_mse"]
+
+
+def test_bfloat16_fine_tuning_learns_like_float32_and_keeps_float32_weights():
+    """``autoencoder.tune_precision="bfloat16"``: the fine-tuning's products run under autocast, the
+    weights stay float32, the loss falls about as far as in float32, and float32 is untouched."""
+    x = torch.from_numpy(np.load(FIXTURE)[:110].reshape(110, -1).astype(np.float32) / 255.0)
+    y = torch.cat([torch.ones(10), torch.zeros(100)])
+    base = EncoderClassifier(load_autoencoders(None)["gray"], generator=torch.Generator().manual_seed(0))
+    start = copy.deepcopy(base).fine_tune(x, y, 1, 1.0, 2e-3)  # the loss before the first step
+    nets = {p: copy.deepcopy(base) for p in ("float32", "bfloat16", "again")}
+    loss = {p: n.fine_tune(x, y, 10, 1.0, 2e-3, precision="float32" if p == "float32" else "bfloat16")
+            for p, n in nets.items()}
+    assert all(t.dtype == torch.float32 for t in nets["bfloat16"].state_dict().values())
+    assert loss["bfloat16"] == loss["again"]  # deterministic
+    w = {p: n.encoder[0].weight for p, n in nets.items()}
+    assert not torch.equal(w["bfloat16"], w["float32"])  # the option reaches the products
+    assert loss["float32"] < 0.9 * start and abs(loss["bfloat16"] - loss["float32"]) < 0.2 * (start - loss["float32"]), loss
+    reference = copy.deepcopy(base)
+    assert reference.fine_tune(x, y, 10, 1.0, 2e-3) == loss["float32"]  # the default is float32
+
+
+def test_tune_precision_is_validated_and_reaches_the_tracker(clip):
+    with pytest.raises(ConfigError):
+        CAFConfig().replace(autoencoder__tune_precision="float16")
+    frames, gt = clip
+    cfg = CAFConfig(threads=1, seed=3).replace(particles__num_particles=300)
+    f = [r for r, _ in CAFTracker(cfg).track(frames[:8], gt[0])]
+    b = [r for r, _ in CAFTracker(cfg.replace(autoencoder__tune_precision="bfloat16")).track(frames[:8], gt[0])]
+    assert [r.confidence for r in b[1:]] != [r.confidence for r in f[1:]]  # the first frame's tuning differs
+    assert iou_many(np.array([r.box for r in b]), gt[:8]).mean() > 0.6

@@ -13,6 +13,7 @@ import torch
 
 from caftrack.classifiers.base import FrameView
 from caftrack.foundation.boxes import iou_many
+from caftrack.foundation.errors import ConfigError
 from caftrack.registry import make_tracker
 from caftrack.tracking.config import CAFConfig
 from caftrack.tracking.tracker import CAFTracker, classifier_class
@@ -188,3 +189,36 @@ def test_the_loss_signal_alone_lets_recovery_work_without_the_gates_vote():
     assert not any(r.info["lost"] for r in blind[1:])
     # the likelihood is the same: until the car vanishes the two trackers give the same boxes
     assert [r.box for r in signal[:12]] == [r.box for r in blind[:12]]
+
+
+def test_gate_while_lost_lets_the_network_referee_only_while_the_target_is_lost():
+    """fusion.gate_while_lost: the signal classifier's confidence multiplies the likelihood on the
+    frames after the target was declared lost, and on no other: until then the boxes are those of
+    the signal alone, and the car is found again when it returns elsewhere."""
+    frames, boxes = _scene(_path())
+    base = {**RECOVER, "fusion.gate": "", "fusion.signal": "siamese"}
+    signal = _track(_variant(**base), frames, boxes[0])
+    referee = _track(_variant(**base, **{"fusion.gate_while_lost": "true"}), frames, boxes[0])
+    lost = [bool(r.info.get("lost", False)) for r in referee]
+    first = lost.index(True)  # the frame that declared the loss was scored before it
+    assert 12 <= first < 26
+    assert [r.box for r in referee[:first + 1]] == [r.box for r in signal[:first + 1]]
+    assert [r.box for r in referee] != [r.box for r in signal]
+    gt = np.array(boxes[-14:])
+    assert iou_many(np.array([r.box for r in referee[-14:]]), gt)[-8:].mean() > 0.6
+
+
+def test_the_likelihood_gate_follows_the_lost_state():
+    cfg = CAFConfig.plus(**{"fusion.gate_while_lost": True})
+    tracker = CAFTracker(cfg)
+    frames, boxes = _scene(_path()[:2])
+    tracker.init(frames[0], boxes[0])
+    siamese = tracker.classifier_names.index("siamese")
+    assert tracker._likelihood_gate() == (None, 1.0)
+    tracker._recovery.low = cfg.recovery.frames
+    assert tracker._likelihood_gate() == (siamese, 1.0)
+    tracker._recovery.observe(1.0)  # one confident frame ends the loss
+    assert tracker._likelihood_gate() == (None, 1.0)
+    assert CAFTracker(CAFConfig.plus())._likelihood_gate() == (None, 1.0)
+    with pytest.raises(ConfigError, match="gate_while_lost needs fusion.signal"):
+        CAFConfig.plus(**{"fusion.gate_while_lost": True, "fusion.signal": ""})

@@ -276,8 +276,12 @@ class AutoencoderConfig(Section):
     KEY = "autoencoder"
     weights: str | None = setting(None, kind=str)  # a weights .safetensors; None = the shipped weights
     #: precision of the forward passes over the particles: "float32" (exact) or "bfloat16"
-    #: (torch.autocast; fine-tuning stays float32). docs/caf-plus.md has its accuracy.
+    #: (torch.autocast; fine-tuning follows ``tune_precision``). docs/caf-plus.md has its accuracy.
     precision: str = setting("float32", choices=PRECISIONS)
+    #: precision of the fine-tuning's matrix products (first frame and online): "float32" or
+    #: "bfloat16" (torch.autocast; float32 weights, gradients and loss, as ``caftrack train
+    #: --precision bfloat16``). docs/caf-plus.md "Speed" has its accuracy.
+    tune_precision: str = setting("float32", choices=PRECISIONS)
     # --- online update (III.C, IV.A) ---
     num_positives: int = setting(10, 1, 1000)  # IV.A positive samples for fine-tuning
     num_negatives: int = setting(100, 1, 10_000)  # IV.A negative samples for fine-tuning

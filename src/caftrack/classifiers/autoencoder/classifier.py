@@ -74,12 +74,14 @@ class EncoderClassifier(nn.Module):
             return self.forward(x)
 
     def fine_tune(self, x: torch.Tensor, y: torch.Tensor, iterations: int, learning_rate: float,
-                  weight_decay: float, balanced: bool = True) -> float:
+                  weight_decay: float, balanced: bool = True, precision: str = "float32") -> float:
         """Full-batch gradient descent for ``iterations`` steps; returns the final loss.
 
         ``balanced`` (gap, docs/deviations.md): each class gets half of the loss, so that 10
         positives are not outvoted by 100 negatives (otherwise the target's confidence stays far
-        below tau = 0.8 and the classifiers are fine-tuned on every frame).
+        below tau = 0.8 and the classifiers are fine-tuned on every frame). ``precision=
+        "bfloat16"`` runs the forward and backward matrix products under ``torch.autocast``
+        (weights, gradients and the update stay float32).
         """
         opt = weight_decay_sgd(self.named_parameters(), learning_rate, weight_decay)
         y = y.to(x.dtype)
@@ -90,10 +92,15 @@ class EncoderClassifier(nn.Module):
         else:
             w = torch.ones_like(y)
         loss = torch.zeros(())
+        low = precision == "bfloat16"
         with torch.enable_grad():
             for _ in range(iterations):
                 opt.zero_grad(set_to_none=True)
-                loss = 0.5 * (w * (self.forward(x) - y).pow(2)).sum() / x.shape[0]
+                with torch.autocast("cpu", dtype=torch.bfloat16, enabled=low):
+                    code = self.encoder(x)
+                # the sigmoid unit and the loss in float32: bfloat16 rounds a confidence near 1 by 0.004
+                out = torch.sigmoid(self.head(code.float())).squeeze(-1)
+                loss = 0.5 * (w * (out - y).pow(2)).sum() / x.shape[0]
                 loss.backward()
                 opt.step()
         return float(loss.detach())
@@ -140,7 +147,8 @@ class AutoencoderClassifier(Classifier):
         assert self.net is not None
         patches = torch.cat([positives, negatives])
         labels = torch.cat([torch.ones(len(positives)), torch.zeros(len(negatives))])
-        self.net.fine_tune(channel_features(patches, self.channel), labels, iterations, lr, self.settings.weight_decay)
+        self.net.fine_tune(channel_features(patches, self.channel), labels, iterations, lr, self.settings.weight_decay,
+                           precision=self.settings.tune_precision)
 
     def start(self, view, box):
         """III.B: the offline-trained encoder, fine-tuned on the first frame's samples."""
