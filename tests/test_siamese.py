@@ -222,3 +222,31 @@ def test_the_likelihood_gate_follows_the_lost_state():
     assert CAFTracker(CAFConfig.plus())._likelihood_gate() == (None, 1.0)
     with pytest.raises(ConfigError, match="gate_while_lost needs fusion.signal"):
         CAFConfig.plus(**{"fusion.gate_while_lost": True, "fusion.signal": ""})
+
+
+def _learned_frames(name, frames, box):
+    """The frame numbers each classifier was taught (a spy on the colour model's learn)."""
+    tracker = make_tracker(name, seed=0, threads=1)
+    tracker.init(frames[0], box)
+    colour = tracker._classifiers[tracker.classifier_names.index("color")]
+    taught, learn = [], colour.learn
+    colour.learn = lambda view, estimate, step: taught.append(view.number) or learn(view, estimate, step)
+    results = [tracker.update(f) for f in frames[1:]]
+    return taught, results
+
+
+def test_a_lost_target_is_learned_again_only_where_the_referee_vouches_for_it():
+    """update.learn_when_vouched: while lost, nothing is learned from the empty background (the
+    network does not vouch for it), but the frame where the car is back and the network scores
+    the estimate at least recovery.min_score is learned from, though the target was still lost."""
+    frames, boxes = _scene(_path())
+    base = {**RECOVER, "fusion.gate": "", "fusion.signal": "siamese", "fusion.gate_while_lost": "true"}
+    paused, _ = _learned_frames(_variant(**base), frames, boxes[0])
+    vouched, results = _learned_frames(_variant(**base, **{"update.learn_when_vouched": "true"}), frames, boxes[0])
+    lost = [False] + [bool(r.info["lost"]) for r in results]  # lost[i]: after frame i + 1
+    back = 27  # frame numbers are 1-based: the car is back from frame 27
+    assert lost[back - 2]  # frame 27 is scored while the target is lost
+    assert not [n for n in paused if lost[n - 2]]  # the pause: nothing learned while lost
+    assert [n for n in vouched if lost[n - 2]] == [back]  # vouched: only the car's return
+    gt = np.array(boxes[-14:])
+    assert iou_many(np.array([r.box for r in results[-14:]]), gt)[-8:].mean() > 0.6

@@ -157,7 +157,8 @@ class Classifier:
     def redetect(self, view: FrameView, size: tuple[float, float], max_crops: int) -> Proposal | None:
         """Optional: search the whole frame for the target of ``size`` (w, h) when the tracker has
         lost it (:mod:`caftrack.tracking.recovery`), in at most ``max_crops`` crops; the best find
-        with its ``score``, or ``None``. Classifiers that only look near the prediction return None."""
+        with its ``score`` (a confidence in [0, 1], on the scale of :attr:`presence`), or ``None``.
+        Classifiers that only look near the prediction return None."""
         return None
 
     def learn(self, view: FrameView, estimate: torch.Tensor, step: LearnStep) -> bool:

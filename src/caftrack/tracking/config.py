@@ -266,6 +266,12 @@ class UpdateConfig(Section):
     #: caf-plus: nothing is learned while the target is lost (the fused confidence below
     #: recovery.threshold for recovery.frames frames: occluded, out of view or off with a distractor)
     pause_when_lost: bool = setting(False)
+    #: ... except a frame whose estimate the referee (the ``fusion.signal`` classifier, gating the
+    #: likelihood with ``fusion.gate_while_lost``) scores at least recovery.min_score: the network
+    #: vouches for it, so it is learned from whatever the fused confidence, and the classifiers
+    #: that learn online learn the target again (else they stay on the background and the loss
+    #: never ends)
+    learn_when_vouched: bool = setting(False)
 
 
 @dataclass(frozen=True)

@@ -10,7 +10,8 @@ have learned it): when it has stayed below ``threshold`` for ``frames`` frames i
 (:meth:`caftrack.classifiers.base.Classifier.redetect`: the Siamese one) do. If the best find
 scores at least ``min_score`` (the finding classifier's confidence there) and at least ``gain``
 times that classifier's confidence at the current prediction (its ``presence``: a far place must
-look clearly more like the target than the near one, or a look-alike would pull the box off), the
+look clearly more like the target than the near one, or a look-alike would pull the box off; when
+``gain`` x presence exceeds 1 no find could pass, and the whole-frame search is skipped), the
 prediction moves there before the classifiers look (:meth:`caftrack.tracking.motion.MotionModel.relocate`)
 and ``fraction`` of the particles are drawn around it; the fusion then decides, as on any frame.
 
@@ -48,8 +49,11 @@ class Recovery:
         size = state_to_box(previous)[2:]
         finds = []
         for c in classifiers:
+            bar = max(s.min_score, s.gain * c.presence)
+            if bar > 1.0:  # a find's score is a confidence in [0, 1]: none could pass, so no search
+                continue
             p = c.redetect(view, size, s.max_crops)
-            if p is not None and p.score is not None and p.score >= max(s.min_score, s.gain * c.presence):
+            if p is not None and p.score is not None and p.score >= bar:
                 finds.append(p)
         return max(finds, key=lambda p: float(p.score or 0.0)) if finds else None
 

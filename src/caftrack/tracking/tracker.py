@@ -168,7 +168,8 @@ class CAFTracker(Tracker):
         clock.lap("fusion")
         step = LearnStep(float(fused.max()) < self.config.update.threshold, states,
                          None if self._refiners else best, confidence)
-        updated = self._learn(view, estimate, step, running)
+        vouched = self._vouched(conf, best)
+        updated = self._learn(view, estimate, step, running, vouched)
         self._recovery.observe(confidence)
         self._motion.observe(previous, estimate)
         self._estimate = estimate
@@ -197,12 +198,23 @@ class CAFTracker(Tracker):
             view.prediction = self._motion.relocate(view.prediction, find)
         return [p for c in running if (p := c.look(view)) is not None] + ([find] if find else [])
 
-    def _learn(self, view: FrameView, estimate: torch.Tensor, step: LearnStep, running: list[Classifier]) -> bool:
+    def _vouched(self, conf: torch.Tensor, best: int) -> bool:
+        """``update.learn_when_vouched``: while the target is lost and the referee gates the
+        likelihood, does it score the estimate at least ``recovery.min_score``?"""
+        if not (self.config.update.learn_when_vouched and self._recovery.lost):
+            return False
+        referee, _ = self._likelihood_gate()
+        return referee is not None and float(conf[referee, best]) >= self.config.recovery.min_score
+
+    def _learn(self, view: FrameView, estimate: torch.Tensor, step: LearnStep, running: list[Classifier],
+               vouched: bool = False) -> bool:
         """The update policy (III.C): below caf-plus's gate, or while the target is lost with
-        ``update.pause_when_lost``, nothing is learned; otherwise every classifier and refiner
-        learns, and below tau the sample-trained ones fine-tune."""
+        ``update.pause_when_lost``, nothing is learned unless the referee ``vouched`` for the
+        estimate; otherwise every classifier and refiner learns, and below tau the sample-trained
+        ones fine-tune."""
         u = self.config.update
-        if step.confidence < u.gate or (u.pause_when_lost and self._recovery.lost):
+        paused = step.confidence < u.gate or (u.pause_when_lost and self._recovery.lost)
+        if paused and not vouched:
             return False
         updated = False
         for c in running:
