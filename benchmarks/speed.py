@@ -41,6 +41,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "src"))
 
 from caftrack.bench.datasets import load_folder_sequence, load_otb_sequence  # noqa: E402
+from caftrack.classifiers.autoencoder.classifier import bfloat16_is_native  # noqa: E402
 from caftrack.foundation.boxes import iou_many  # noqa: E402
 from caftrack.registry import make_tracker, split_top_level  # noqa: E402
 
@@ -77,7 +78,8 @@ def header() -> None:
 
     print(f"# torch {torch.__version__}, threads={torch.get_num_threads()}, "
           f"cpu={platform.processor() or platform.machine()}, "
-          f"cores={os.cpu_count()}, load average={os.getloadavg()[0]:.2f}")
+          f"cores={os.cpu_count()}, load average={os.getloadavg()[0]:.2f}, "
+          f"bfloat16 units={'yes' if bfloat16_is_native() else 'no (emulated)'}")
 
 
 def per_stage(args, seq, frames) -> None:

@@ -18,12 +18,13 @@ from caftrack import CAFConfig, CAFTracker
 from caftrack.bench.datasets import load_folder_sequence, load_otb_sequence
 from caftrack.foundation.boxes import iou_many
 from caftrack.registry import make_tracker
-from caftrack.tracking.config import FUSION_MODES, PLUS
+from caftrack.tracking.config import FUSION_MODES, PLUS, PLUS_02
 
 ROOT = Path(__file__).resolve().parents[1]
 CLIP = ROOT / "data" / "clips" / "CarDark-100"
 FIXTURE = ROOT / "tests" / "fixtures" / "caf-cardark100-boxes.txt"
 FIXTURE_01 = ROOT / "tests" / "fixtures" / "caf-plus-0.1-cardark100-boxes.txt"
+FIXTURE_02 = ROOT / "tests" / "fixtures" / "caf-plus-0.2-cardark100-boxes.txt"
 
 
 @pytest.fixture(scope="module")
@@ -84,6 +85,23 @@ def test_caf_plus_01_boxes_are_caftrack_01s(clip):
     rows = [ln.split() for ln in FIXTURE_01.read_text().splitlines() if ln and not ln.startswith("#")]
     want = np.array([[float(v) for v in r[1:]] for r in rows])
     got = _boxes(make_tracker("caf-plus-0.1", threads=1), frames[: len(want)], seq.init_box)
+    assert got.shape == want.shape == (100, 4)
+    assert np.abs(got - want).max() < 1e-5  # the fixture has 6 decimals
+
+
+def _fixture(path: Path) -> np.ndarray:
+    rows = [ln.split() for ln in path.read_text().splitlines() if ln and not ln.startswith("#")]
+    return np.array([[float(v) for v in r[1:]] for r in rows])
+
+
+def test_caf_plus_02_boxes_are_caftrack_02s(clip):
+    """0.2's preset, kept as caf-plus-0.2, gives the boxes 0.2.0's caf-plus gave (recorded from
+    commit 0693bc7 and again, byte for byte, after round 5's settings were added)."""
+    seq, frames = clip
+    want = _fixture(FIXTURE_02)
+    tracker = make_tracker("caf-plus-0.2", threads=1)
+    assert tracker.name == "caf-plus-0.2" and tracker.config == CAFConfig(threads=1).replace(**PLUS_02)
+    got = _boxes(tracker, frames[: len(want)], seq.init_box)
     assert got.shape == want.shape == (100, 4)
     assert np.abs(got - want).max() < 1e-5  # the fixture has 6 decimals
 

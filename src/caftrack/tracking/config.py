@@ -428,6 +428,11 @@ class RecoveryConfig(Section):
     fraction: float = setting(0.5, 0.0, 1.0)
     #: most search crops per frame-wide search (larger crops when the frame needs more)
     max_crops: int = setting(16, 1, 256)
+    #: while the target is lost the estimate and the particles keep the prediction's size (the
+    #: last size before the loss, or a find's) and no refiner changes it: a frame without the
+    #: target says nothing of its size, and the network's box regressed on background is not it
+    #: (Skiing, seed 0: the box grew from 41 x 57 to 203 x 186 over 40 lost frames)
+    hold_size: bool = setting(False)
 
 
 #: CAFConfig's sections, key -> class
@@ -597,9 +602,10 @@ FUSION_MODES: dict[str, dict[str, Any]] = {
     "gradient": {"fusion.rule": "fixed", "fusion.weights": (0.0, 1.0)},
 }
 
-#: the caf-plus preset: CAFConfig.plus() = CAFConfig().replace(**PLUS). Each value's reason, the
-#: tuning split it was chosen on (docs/splits.md) and its ablation are in docs/caf-plus.md.
-PLUS: dict[str, Any] = {
+#: caftrack 0.2.0's caf-plus (registry name ``caf-plus-0.2``; its boxes are a test fixture). Each
+#: value's reason, the tuning split it was chosen on (docs/splits.md) and its ablation are in
+#: docs/caf-plus.md.
+PLUS_02: dict[str, Any] = {
     # M = 5: the paper's two auto-encoder classifiers, the correlation filter, the colour model
     # and NanoTrack v2's Siamese network
     "classifiers": ("gray", "gradient", "dcf", "color", "siamese"),
@@ -629,10 +635,16 @@ PLUS: dict[str, Any] = {
     "recovery.gain": 2.0,
 }
 
+#: the caf-plus preset: CAFConfig.plus() = CAFConfig().replace(**PLUS): 0.2's and round 5 of
+#: docs/caf-plus.md
+PLUS: dict[str, Any] = {
+    **PLUS_02,
+}
+
 #: caftrack 0.1's caf-plus (registry name ``caf-plus-0.1``): M = 4 without the Siamese classifier,
 #: velocity 0.5, the DSST scale filter and a fixed aspect, no recovery; its boxes are 0.1's
 PLUS_01: dict[str, Any] = {
-    **{k: v for k, v in PLUS.items() if not k.startswith(("siamese.", "recovery.", "fusion."))},
+    **{k: v for k, v in PLUS_02.items() if not k.startswith(("siamese.", "recovery.", "fusion."))},
     "classifiers": ("gray", "gradient", "dcf", "color"),
     "motion.velocity": 0.5,
     "scale.enabled": True,

@@ -15,6 +15,7 @@ look clearly more like the target than the near one, or a look-alike would pull 
 prediction moves there before the classifiers look (:meth:`caftrack.tracking.motion.MotionModel.relocate`)
 and ``fraction`` of the particles are drawn around it; the fusion then decides, as on any frame.
 
+With ``hold_size`` the estimate keeps the prediction's size while lost (:func:`hold_size`).
 While lost, the update policy learns nothing when ``update.pause_when_lost`` is set (caf-plus),
 so that the models are not taught the occluder or the background.
 """
@@ -27,7 +28,15 @@ import torch
 
 from ..classifiers.base import Classifier, FrameView, Proposal
 from .config import RecoveryConfig
-from .warping import state_to_box
+from .warping import ASPECT, SCALE, state_to_box
+
+
+def hold_size(estimate: torch.Tensor, particles: torch.Tensor, prediction: torch.Tensor) -> None:
+    """``recovery.hold_size``: the estimate and every particle take the prediction's scale and
+    aspect (in place), as the Siamese box-size refiner sets them when it runs."""
+    for i in (SCALE, ASPECT):
+        estimate[i] = prediction[i]
+        particles[:, i] = prediction[i]
 
 
 class Recovery:

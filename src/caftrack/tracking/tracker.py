@@ -31,12 +31,12 @@ from ..classifiers.scale_filter import ScaleEstimator
 from ..foundation.boxes import Box, validate_box
 from ..foundation.errors import CaftrackError, ConfigError, FrameError
 from ..foundation.interface import Tracker, TrackResult, check_frame
-from .config import CLASSIFIERS, FUSION_MODES, PLUS_01, CAFConfig
+from .config import CLASSIFIERS, FUSION_MODES, PLUS_01, PLUS_02, CAFConfig
 from .fusion import fuse, fusion_weights, gated
 from .malloc_tuning import keep_frame_buffers
 from .motion import MotionModel
 from .particle_filter import ParticleFilter
-from .recovery import Recovery
+from .recovery import Recovery, hold_size
 from .warping import box_to_state, state_to_box
 
 
@@ -59,7 +59,9 @@ def tracker_name(cfg: CAFConfig) -> str:
     for mode, settings in FUSION_MODES.items():
         if norm == CAFConfig().replace(**settings):
             return "caf" if mode == "adaptive" else f"caf-{mode}"
-    for name, preset in (("caf-plus", CAFConfig.plus()), ("caf-plus-0.1", CAFConfig().replace(**PLUS_01))):
+    presets = (("caf-plus", CAFConfig.plus()), ("caf-plus-0.2", CAFConfig().replace(**PLUS_02)),
+               ("caf-plus-0.1", CAFConfig().replace(**PLUS_01)))
+    for name, preset in presets:
         if norm.replace(**{"particles.num_particles": preset.particles.num_particles}) == preset:
             return name
     return "caf-custom"
@@ -163,8 +165,11 @@ class CAFTracker(Tracker):
         best = self._pf.observe(final, self.config.particles.likelihood_sigma)  # Eq. (9), (11), max weight
         confidence = float(gated(fused, conf, self._signal).max())  # the signal of loss
         estimate = states[best].clone()
-        for r in self._refiners:
-            r.refine(view, previous, estimate, self._pf.states)
+        if self.config.recovery.hold_size and self._recovery.lost:
+            hold_size(estimate, self._pf.states, view.prediction)
+        else:
+            for r in self._refiners:
+                r.refine(view, previous, estimate, self._pf.states)
         clock.lap("fusion")
         step = LearnStep(float(fused.max()) < self.config.update.threshold, states,
                          None if self._refiners else best, confidence)

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import copy
 import math
+import warnings
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -38,6 +39,14 @@ if TYPE_CHECKING:
 
 #: width of the encoder's code, the sigmoid unit's input (Fig. 2)
 CODE_WIDTH = LAYERS[len(LAYERS) // 2]
+
+
+def bfloat16_is_native() -> bool:
+    """Whether this CPU multiplies bfloat16 matrices in hardware (AVX-512-BF16 or AMX): there
+    ``precision="bfloat16"`` is faster than float32; elsewhere it is emulated, and slower."""
+    cpu = torch.cpu
+    checks = ("_is_avx512_bf16_supported", "_is_amx_tile_supported")
+    return any(bool(getattr(cpu, name, lambda: False)()) for name in checks)
 
 
 def head_init(generator: torch.Generator | None, width: int = CODE_WIDTH) -> torch.Tensor:
@@ -141,7 +150,13 @@ class AutoencoderClassifier(Classifier):
 
     @classmethod
     def load(cls, config, names):
-        return Autoencoders(config.autoencoder.weights, tuple(names))
+        a = config.autoencoder
+        if "bfloat16" in (a.precision, a.tune_precision) and not bfloat16_is_native():
+            warnings.warn("this CPU has no bfloat16 units (AVX-512-BF16, AMX): autoencoder.precision / "
+                          "tune_precision=bfloat16 is emulated and slower than float32 here "
+                          "(caf-plus[autoencoder.precision=float32,autoencoder.tune_precision=float32])",
+                          RuntimeWarning, stacklevel=2)
+        return Autoencoders(a.weights, tuple(names))
 
     def _fine_tune(self, positives: torch.Tensor, negatives: torch.Tensor, iterations: int, lr: float) -> None:
         assert self.net is not None
