@@ -250,3 +250,31 @@ def test_a_lost_target_is_learned_again_only_where_the_referee_vouches_for_it():
     assert [n for n in vouched if lost[n - 2]] == [back]  # vouched: only the car's return
     gt = np.array(boxes[-14:])
     assert iou_many(np.array([r.box for r in results[-14:]]), gt)[-8:].mean() > 0.6
+
+
+def test_hold_size_keeps_the_size_of_a_lost_target():
+    """recovery.hold_size: on every frame scored while the target is lost, the box keeps the size
+    it had (no find in the empty frames moves it); the car is still found again where it returns."""
+    frames, boxes = _scene(_path())
+    base = {**RECOVER, "fusion.gate": "", "fusion.signal": "siamese", "fusion.gate_while_lost": "true"}
+    held = _track(_variant(**base, **{"recovery.hold_size": "true"}), frames, boxes[0])
+    free = _track(_variant(**base), frames, boxes[0])
+    lost = [bool(r.info.get("lost", False)) for r in held]
+    scored_lost = [i for i in range(1, len(held)) if lost[i - 1] and boxes[i] is None]  # (a find has its size)
+    assert len(scored_lost) >= 5
+    for i in scored_lost:
+        assert held[i].box[2:] == pytest.approx(held[i - 1].box[2:], abs=1e-9)
+    assert any(free[i].box[2:] != pytest.approx(free[i - 1].box[2:], abs=1e-9) for i in scored_lost)
+    gt = np.array(boxes[-14:])
+    assert iou_many(np.array([r.box for r in held[-14:]]), gt)[-8:].mean() > 0.6
+
+
+def test_hold_size_sets_the_predictions_scale_and_aspect_on_the_estimate_and_particles():
+    from caftrack.tracking.recovery import hold_size
+
+    prediction = torch.tensor([10.0, 20.0, 1.5, 0.1, 0.8, 0.2], dtype=torch.float64)
+    estimate = torch.tensor([12.0, 21.0, 3.0, 0.3, 1.2, 0.0], dtype=torch.float64)
+    particles = torch.tensor([[1.0, 2.0, 2.0, 0.0, 1.0, 0.0], [3.0, 4.0, 0.5, 0.0, 2.0, 0.1]], dtype=torch.float64)
+    hold_size(estimate, particles, prediction)
+    assert estimate.tolist() == [12.0, 21.0, 1.5, 0.3, 0.8, 0.0]  # centre, rotation and skew unchanged
+    assert particles.tolist() == [[1.0, 2.0, 1.5, 0.0, 0.8, 0.0], [3.0, 4.0, 1.5, 0.0, 0.8, 0.1]]

@@ -433,6 +433,9 @@ class RecoveryConfig(Section):
     #: target says nothing of its size, and the network's box regressed on background is not it
     #: (Skiing, seed 0: the box grew from 41 x 57 to 203 x 186 over 40 lost frames)
     hold_size: bool = setting(False)
+    #: the whole-frame search looks for a target of the size the estimate had on the last frame
+    #: before the loss (else the last estimate's, which drifts while nothing is seen)
+    search_last_size: bool = setting(False)
 
 
 #: CAFConfig's sections, key -> class

@@ -45,6 +45,7 @@ class Recovery:
     def __init__(self, settings: RecoveryConfig):
         self.settings = settings
         self.low = 0  # frames in a row with the fused confidence below the threshold
+        self.size: tuple[float, float] | None = None  # the estimate's (w, h) on the last frame not below it
 
     @property
     def lost(self) -> bool:
@@ -55,7 +56,7 @@ class Recovery:
         s = self.settings
         if not (s.enabled and self.lost):
             return None
-        size = state_to_box(previous)[2:]
+        size = self.size if s.search_last_size and self.size is not None else state_to_box(previous)[2:]
         finds = []
         for c in classifiers:
             bar = max(s.min_score, s.gain * c.presence)
@@ -66,6 +67,8 @@ class Recovery:
                 finds.append(p)
         return max(finds, key=lambda p: float(p.score or 0.0)) if finds else None
 
-    def observe(self, confidence: float) -> None:
-        """The frame's max fused confidence."""
+    def observe(self, confidence: float, estimate: torch.Tensor | None = None) -> None:
+        """The frame's confidence (the signal of loss) and estimate."""
         self.low = self.low + 1 if confidence < self.settings.threshold else 0
+        if self.low == 0 and estimate is not None:
+            self.size = tuple(state_to_box(estimate)[2:])

@@ -175,7 +175,7 @@ class CAFTracker(Tracker):
                          None if self._refiners else best, confidence)
         vouched = self._vouched(conf, best)
         updated = self._learn(view, estimate, step, running, vouched)
-        self._recovery.observe(confidence)
+        self._recovery.observe(confidence, estimate)
         self._motion.observe(previous, estimate)
         self._estimate = estimate
         clock.lap("learn")
