@@ -67,6 +67,9 @@ def test_plus_preset_values_and_names():
         "motion.aspect_bound": 0.0, "fusion.signal": "siamese", "update.gate": 0.3, "update.pause_when_lost": True,
         "autoencoder.keep_first_positives": True, "recovery.enabled": True, "recovery.threshold": 0.15,
         "recovery.gain": 2.0}
+    assert PLUS_02 == documented
+    documented.update({"fusion.gate_while_lost": True, "autoencoder.precision": "bfloat16",
+                       "autoencoder.tune_precision": "bfloat16"})  # round 5 (0.3)
     assert PLUS == documented
     assert {k: cfg.value(k) for k in documented} == documented
     assert CAFTracker(cfg).name == "caf-plus" and CAFTracker().name == "caf"

@@ -428,6 +428,9 @@ class RecoveryConfig(Section):
     fraction: float = setting(0.5, 0.0, 1.0)
     #: most search crops per frame-wide search (larger crops when the frame needs more)
     max_crops: int = setting(16, 1, 256)
+    #: the whole-frame search runs on every ``every``-th lost frame (the first lost frame, then
+    #: every ``every`` frames): its cost divided by ``every``, a find at most ``every - 1`` frames late
+    every: int = setting(1, 1, 1000)
     #: while the target is lost the estimate and the particles keep the prediction's size (the
     #: last size before the loss, or a find's) and no refiner changes it: a frame without the
     #: target says nothing of its size, and the network's box regressed on background is not it
@@ -639,9 +642,16 @@ PLUS_02: dict[str, Any] = {
 }
 
 #: the caf-plus preset: CAFConfig.plus() = CAFConfig().replace(**PLUS): 0.2's and round 5 of
-#: docs/caf-plus.md
+#: docs/caf-plus.md (chosen on the tuning split, both splits reported there)
 PLUS: dict[str, Any] = {
     **PLUS_02,
+    # while the target is lost the Siamese network, which never learns online, referees: its
+    # confidence gates the likelihood (tuning split 0.630 -> 0.655 AUC, validation 0.637 -> 0.635)
+    "fusion.gate_while_lost": True,
+    # the auto-encoders' products in bfloat16 (AMX / AVX-512-BF16): a speed setting, accuracy
+    # unchanged within the seeds' spread on both splits; float32 on CPUs without bfloat16 units
+    "autoencoder.precision": "bfloat16",
+    "autoencoder.tune_precision": "bfloat16",
 }
 
 #: caftrack 0.1's caf-plus (registry name ``caf-plus-0.1``): M = 4 without the Siamese classifier,

@@ -54,7 +54,7 @@ class Recovery:
     def search(self, view: FrameView, classifiers: Sequence[Classifier], previous: torch.Tensor) -> Proposal | None:
         """While lost (and enabled): the best whole-frame find scoring at least ``min_score``, else None."""
         s = self.settings
-        if not (s.enabled and self.lost):
+        if not (s.enabled and self.lost) or (self.low - s.frames) % s.every:
             return None
         size = self.size if s.search_last_size and self.size is not None else state_to_box(previous)[2:]
         finds = []
