@@ -181,8 +181,10 @@ def test_the_loss_signal_alone_lets_recovery_work_without_the_gates_vote():
     signal of loss) but not the particles' likelihood. Without it (and without the gate) the
     other classifiers stay confident on the empty background and the loss is never seen."""
     frames, boxes = _scene(_path())
-    signal = _track(_variant(**RECOVER, **{"fusion.gate": "", "fusion.signal": "siamese"}), frames, boxes[0])
-    blind = _track(_variant(**RECOVER, **{"fusion.gate": "", "fusion.signal": ""}), frames, boxes[0])
+    signal = _track(_variant(**RECOVER, **{"fusion.gate": "", "fusion.signal": "siamese", "fusion.gate_while_lost": "false"}),
+                    frames, boxes[0])
+    blind = _track(_variant(**RECOVER, **{"fusion.gate": "", "fusion.signal": "", "fusion.gate_while_lost": "false"}),
+                   frames, boxes[0])
     gt = np.array(boxes[-14:])
     assert iou_many(np.array([r.box for r in signal[-14:]]), gt)[-8:].mean() > 0.6
     assert any(r.info["lost"] for r in signal[12:26])
@@ -197,7 +199,7 @@ def test_gate_while_lost_lets_the_network_referee_only_while_the_target_is_lost(
     the signal alone, and the car is found again when it returns elsewhere."""
     frames, boxes = _scene(_path())
     base = {**RECOVER, "fusion.gate": "", "fusion.signal": "siamese"}
-    signal = _track(_variant(**base), frames, boxes[0])
+    signal = _track(_variant(**base, **{"fusion.gate_while_lost": "false"}), frames, boxes[0])
     referee = _track(_variant(**base, **{"fusion.gate_while_lost": "true"}), frames, boxes[0])
     lost = [bool(r.info.get("lost", False)) for r in referee]
     first = lost.index(True)  # the frame that declared the loss was scored before it
@@ -209,7 +211,8 @@ def test_gate_while_lost_lets_the_network_referee_only_while_the_target_is_lost(
 
 
 def test_the_likelihood_gate_follows_the_lost_state():
-    cfg = CAFConfig.plus(**{"fusion.gate_while_lost": True})
+    cfg = CAFConfig.plus()  # the preset referees while lost
+    assert cfg.fusion.gate_while_lost
     tracker = CAFTracker(cfg)
     frames, boxes = _scene(_path()[:2])
     tracker.init(frames[0], boxes[0])
@@ -219,7 +222,7 @@ def test_the_likelihood_gate_follows_the_lost_state():
     assert tracker._likelihood_gate() == (siamese, 1.0)
     tracker._recovery.observe(1.0)  # one confident frame ends the loss
     assert tracker._likelihood_gate() == (None, 1.0)
-    assert CAFTracker(CAFConfig.plus())._likelihood_gate() == (None, 1.0)
+    assert CAFTracker(CAFConfig.plus(**{"fusion.gate_while_lost": False}))._likelihood_gate() == (None, 1.0)
     with pytest.raises(ConfigError, match="gate_while_lost needs fusion.signal"):
         CAFConfig.plus(**{"fusion.gate_while_lost": True, "fusion.signal": ""})
 
