@@ -281,3 +281,33 @@ def test_hold_size_sets_the_predictions_scale_and_aspect_on_the_estimate_and_par
     hold_size(estimate, particles, prediction)
     assert estimate.tolist() == [12.0, 21.0, 1.5, 0.3, 0.8, 0.0]  # centre, rotation and skew unchanged
     assert particles.tolist() == [[1.0, 2.0, 1.5, 0.0, 0.8, 0.0], [3.0, 4.0, 1.5, 0.0, 0.8, 0.1]]
+
+
+def test_recovery_searches_on_every_kth_lost_frame_and_not_when_no_find_could_pass():
+    from caftrack.classifiers.base import Classifier
+    from caftrack.tracking.config import RecoveryConfig
+    from caftrack.tracking.recovery import Recovery
+
+    class Finder(Classifier):
+        def __init__(self):
+            self.calls = []
+            self.presence = 0.0
+
+        def redetect(self, view, size, max_crops):
+            self.calls.append(view.number)
+            return None
+
+    previous = box_to_state((10.0, 10.0, 20.0, 20.0))
+    for every, want in ((1, [5, 6, 7, 8, 9, 10, 11]), (3, [5, 8, 11])):
+        recovery, finder = Recovery(RecoveryConfig(enabled=True, threshold=0.5, frames=5, every=every)), Finder()
+        for n in range(12):  # the confidence is low on every frame: lost from the 5th on
+            recovery.search(FrameView(np.zeros((60, 80), np.uint8), n), [finder], previous)
+            recovery.observe(0.1)
+        assert finder.calls == want
+    recovery, finder = Recovery(RecoveryConfig(enabled=True, threshold=0.5, frames=1, gain=2.0)), Finder()
+    recovery.observe(0.1)
+    finder.presence = 0.6  # 2 x 0.6 > 1: no find could pass
+    recovery.search(FrameView(np.zeros((60, 80), np.uint8), 1), [finder], previous)
+    finder.presence = 0.4
+    recovery.search(FrameView(np.zeros((60, 80), np.uint8), 2), [finder], previous)
+    assert finder.calls == [2]
