@@ -1,5 +1,5 @@
 #!/bin/bash
-# The caf-plus ablation: each lever off in turn, 3 seeds, the 17 shared OTB sequences.
+# The caf-plus ablation: each lever off in turn, 3 seeds, the OTB sequences in ROOT (23 in ../shared).
 # Usage: bash benchmarks/ablation.sh [ROOT] [OUT]   (then benchmarks/ablation_table.py, see docs/caf-plus.md)
 # Rerunning resumes: finished jobs whose fingerprint matches are skipped.
 set -euo pipefail

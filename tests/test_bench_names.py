@@ -17,6 +17,7 @@ from pathlib import Path
 import cv2
 import pytest
 
+import caftrack
 from caftrack.bench.datasets import Sequence, load_otb_sequence
 from caftrack.bench.layout import MAX_NAME, job_dir, run_trackers, tracker_folder, unsafe_name
 from caftrack.bench.runner import run_benchmark
@@ -185,8 +186,17 @@ def test_fusion_seqs_names_a_sequence_the_run_does_not_have(world, capfd):
 
 
 def installed() -> dict[str, str]:
-    return {"caftrack": version("caftrack"), "torch": version("torch"), "opencv": cv2.__version__,
-            "numpy": version("numpy")}
+    return {"caftrack": caftrack.__version__, "torch": version("torch"), "opencv": cv2.__version__,
+            "numpy": version("numpy")}  # caftrack: the code that runs, not an editable install's metadata
+
+
+def test_the_recorded_caftrack_version_is_the_running_codes(monkeypatch):
+    """An editable install keeps the version it was installed with in its metadata; the manifest
+    records the version of the code that runs (the one in the jobs' fingerprints)."""
+    from caftrack.bench.layout import versions
+
+    monkeypatch.setattr(caftrack, "__version__", "9.9")
+    assert versions()["caftrack"] == "9.9"
 
 
 def test_each_invocation_records_its_versions_and_the_report_says_them(world, capfd):
@@ -197,7 +207,7 @@ def test_each_invocation_records_its_versions_and_the_report_says_them(world, ca
     assert len(manifest["invocations"]) == 2
     for inv in manifest["invocations"]:
         assert {k: inv["versions"][k] for k in installed()} == installed()
-    want = (f"Ran with caftrack {version('caftrack')}, torch {version('torch')}, OpenCV {cv2.__version__}, "
+    want = (f"Ran with caftrack {caftrack.__version__}, torch {version('torch')}, OpenCV {cv2.__version__}, "
             f"NumPy {version('numpy')}.")
     capfd.readouterr()
     assert main(["report", str(runs), "--out", str(world / "rep"), "--no-plots"]) == 0

@@ -92,7 +92,8 @@ def test_bfloat16_fine_tuning_learns_like_float32_and_keeps_float32_weights():
     assert loss["bfloat16"] == loss["again"]  # deterministic
     w = {p: n.encoder[0].weight for p, n in nets.items()}
     assert not torch.equal(w["bfloat16"], w["float32"])  # the option reaches the products
-    assert loss["float32"] < 0.9 * start and abs(loss["bfloat16"] - loss["float32"]) < 0.2 * (start - loss["float32"]), loss
+    fall = start - loss["float32"]
+    assert loss["float32"] < 0.9 * start and abs(loss["bfloat16"] - loss["float32"]) < 0.2 * fall, loss
     reference = copy.deepcopy(base)
     assert reference.fine_tune(x, y, 10, 1.0, 2e-3) == loss["float32"]  # the default is float32
 

@@ -181,10 +181,9 @@ def test_the_loss_signal_alone_lets_recovery_work_without_the_gates_vote():
     signal of loss) but not the particles' likelihood. Without it (and without the gate) the
     other classifiers stay confident on the empty background and the loss is never seen."""
     frames, boxes = _scene(_path())
-    signal = _track(_variant(**RECOVER, **{"fusion.gate": "", "fusion.signal": "siamese", "fusion.gate_while_lost": "false"}),
-                    frames, boxes[0])
-    blind = _track(_variant(**RECOVER, **{"fusion.gate": "", "fusion.signal": "", "fusion.gate_while_lost": "false"}),
-                   frames, boxes[0])
+    no_referee = {"fusion.gate": "", "fusion.gate_while_lost": "false"}
+    signal = _track(_variant(**RECOVER, **no_referee, **{"fusion.signal": "siamese"}), frames, boxes[0])
+    blind = _track(_variant(**RECOVER, **no_referee, **{"fusion.signal": ""}), frames, boxes[0])
     gt = np.array(boxes[-14:])
     assert iou_many(np.array([r.box for r in signal[-14:]]), gt)[-8:].mean() > 0.6
     assert any(r.info["lost"] for r in signal[12:26])

@@ -288,13 +288,16 @@ VERSION_KEYS = ("caftrack", "torch", "opencv", "numpy")
 
 
 def versions() -> dict:
-    """The versions this process runs with: ``caftrack``, ``torch`` and ``numpy`` from their
-    package metadata (no import: torch alone takes seconds to import), ``opencv`` as ``cv2``
+    """The versions this process runs with: ``caftrack``'s ``__version__``, ``torch`` and ``numpy``
+    from their package metadata (no import: torch alone takes seconds to import), ``opencv`` as ``cv2``
     reports it and the package it came from, plus Python, the platform and Dask."""
     from importlib.metadata import PackageNotFoundError, version
 
-    out = {"python": platform.python_version(), "platform": platform.platform()}
-    for dist in ("caftrack", "torch", "numpy", "opencv-contrib-python-headless", "dask", "distributed"):
+    from .. import __version__
+
+    # caftrack: the code that runs (an editable install's metadata keeps the version it was installed with)
+    out = {"python": platform.python_version(), "platform": platform.platform(), "caftrack": __version__}
+    for dist in ("torch", "numpy", "opencv-contrib-python-headless", "dask", "distributed"):
         try:
             out[dist] = version(dist)
         except PackageNotFoundError:

@@ -71,4 +71,5 @@ class Recovery:
         """The frame's confidence (the signal of loss) and estimate."""
         self.low = self.low + 1 if confidence < self.settings.threshold else 0
         if self.low == 0 and estimate is not None:
-            self.size = tuple(state_to_box(estimate)[2:])
+            _, _, w, h = state_to_box(estimate)
+            self.size = (w, h)

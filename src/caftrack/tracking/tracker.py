@@ -165,7 +165,7 @@ class CAFTracker(Tracker):
         best = self._pf.observe(final, self.config.particles.likelihood_sigma)  # Eq. (9), (11), max weight
         confidence = float(gated(fused, conf, self._signal).max())  # the signal of loss
         estimate = states[best].clone()
-        if self.config.recovery.hold_size and self._recovery.lost:
+        if self.config.recovery.hold_size and self._recovery.lost and view.prediction is not None:
             hold_size(estimate, self._pf.states, view.prediction)
         else:
             for r in self._refiners:
