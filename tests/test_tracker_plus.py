@@ -18,7 +18,7 @@ from caftrack import CAFConfig, CAFTracker
 from caftrack.bench.datasets import load_folder_sequence, load_otb_sequence
 from caftrack.foundation.boxes import iou_many
 from caftrack.registry import make_tracker
-from caftrack.tracking.config import FUSION_MODES, PLUS, PLUS_02
+from caftrack.tracking.config import FUSION_MODES, PLUS, PLUS_01, PLUS_02
 
 ROOT = Path(__file__).resolve().parents[1]
 CLIP = ROOT / "data" / "clips" / "CarDark-100"
@@ -81,32 +81,25 @@ def test_plus_preset_values_and_names():
     assert (old.config.motion.velocity, old.config.scale.enabled, old.config.motion.aspect_bound) == (0.5, True, 1.0)
 
 
-def test_caf_plus_01_boxes_are_caftrack_01s(clip):
-    """The 0.1 preset, kept as caf-plus-0.1, gives the boxes caftrack 0.1's caf-plus gave (recorded
-    from commit b4ff40d: the classifier interface and per-component config changed no number)."""
-    seq, frames = clip
-    rows = [ln.split() for ln in FIXTURE_01.read_text().splitlines() if ln and not ln.startswith("#")]
-    want = np.array([[float(v) for v in r[1:]] for r in rows])
-    got = _boxes(make_tracker("caf-plus-0.1", threads=1), frames[: len(want)], seq.init_box)
-    assert got.shape == want.shape == (100, 4)
-    assert np.abs(got - want).max() < 1e-5  # the fixture has 6 decimals
-
-
 def _fixture(path: Path) -> np.ndarray:
     rows = [ln.split() for ln in path.read_text().splitlines() if ln and not ln.startswith("#")]
     return np.array([[float(v) for v in r[1:]] for r in rows])
 
 
-def test_caf_plus_02_boxes_are_caftrack_02s(clip):
-    """0.2's preset, kept as caf-plus-0.2, gives the boxes 0.2.0's caf-plus gave (recorded from
-    commit 0693bc7 and again, byte for byte, after round 5's settings were added)."""
+@pytest.mark.parametrize("name, fixture, preset", [("caf-plus-0.1", FIXTURE_01, PLUS_01),
+                                                   ("caf-plus-0.2", FIXTURE_02, PLUS_02)])
+def test_earlier_caf_plus_presets_give_their_releases_boxes(clip, name, fixture, preset):
+    """The 0.1 and 0.2 presets, kept as caf-plus-0.1 and caf-plus-0.2, give the boxes those
+    releases' caf-plus gave: 0.1's recorded from commit b4ff40d (the classifier interface and
+    per-component config changed no number), 0.2's from commit 0693bc7 and again, byte for byte,
+    after round 5's settings were added."""
     seq, frames = clip
-    want = _fixture(FIXTURE_02)
-    tracker = make_tracker("caf-plus-0.2", threads=1)
-    assert tracker.name == "caf-plus-0.2" and tracker.config == CAFConfig(threads=1).replace(**PLUS_02)
+    want = _fixture(fixture)
+    tracker = make_tracker(name, threads=1)
+    assert tracker.name == name and tracker.config == CAFConfig(threads=1).replace(**preset)
     got = _boxes(tracker, frames[: len(want)], seq.init_box)
     assert got.shape == want.shape == (100, 4)
-    assert np.abs(got - want).max() < 1e-5  # the fixture has 6 decimals
+    assert np.abs(got - want).max() < 1e-5  # the fixtures have 6 decimals
 
 
 def test_plus_tracks_the_clip_and_reports_five_weights(clip):

@@ -45,7 +45,8 @@ class Recovery:
     def __init__(self, settings: RecoveryConfig):
         self.settings = settings
         self.low = 0  # frames in a row with the fused confidence below the threshold
-        self.size: tuple[float, float] | None = None  # the estimate's (w, h) on the last frame not below it
+        #: with ``search_last_size``: the estimate's (w, h) on the last frame not below the threshold
+        self.size: tuple[float, float] | None = None
 
     @property
     def lost(self) -> bool:
@@ -70,6 +71,6 @@ class Recovery:
     def observe(self, confidence: float, estimate: torch.Tensor | None = None) -> None:
         """The frame's confidence (the signal of loss) and estimate."""
         self.low = self.low + 1 if confidence < self.settings.threshold else 0
-        if self.low == 0 and estimate is not None:
+        if self.settings.search_last_size and self.low == 0 and estimate is not None:
             _, _, w, h = state_to_box(estimate)
             self.size = (w, h)

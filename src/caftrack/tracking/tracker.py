@@ -161,7 +161,8 @@ class CAFTracker(Tracker):
             clock.lap(f"score_{self.classifier_names[i]}")
         weights = fusion_weights(self.config.fusion, states, conf)  # Eq. (1)-(5)
         fused = fuse(conf, weights)  # Eq. (8); tau is on its max (III.C)
-        final = gated(fused, conf, *self._likelihood_gate())  # times the gate classifier's confidence
+        referee, power = self._likelihood_gate()
+        final = gated(fused, conf, referee, power)  # times the gate classifier's confidence
         best = self._pf.observe(final, self.config.particles.likelihood_sigma)  # Eq. (9), (11), max weight
         confidence = float(gated(fused, conf, self._signal).max())  # the signal of loss
         estimate = states[best].clone()
@@ -173,7 +174,7 @@ class CAFTracker(Tracker):
         clock.lap("fusion")
         step = LearnStep(float(fused.max()) < self.config.update.threshold, states,
                          None if self._refiners else best, confidence)
-        vouched = self._vouched(conf, best)
+        vouched = self._vouched(conf, best, referee)
         updated = self._learn(view, estimate, step, running, vouched)
         self._recovery.observe(confidence, estimate)
         self._motion.observe(previous, estimate)
@@ -203,13 +204,12 @@ class CAFTracker(Tracker):
             view.prediction = self._motion.relocate(view.prediction, find)
         return [p for c in running if (p := c.look(view)) is not None] + ([find] if find else [])
 
-    def _vouched(self, conf: torch.Tensor, best: int) -> bool:
-        """``update.learn_when_vouched``: while the target is lost and the referee gates the
-        likelihood, does it score the estimate at least ``recovery.min_score``?"""
-        if not (self.config.update.learn_when_vouched and self._recovery.lost):
+    def _vouched(self, conf: torch.Tensor, best: int, referee: int | None) -> bool:
+        """``update.learn_when_vouched``: while the target is lost and ``referee`` (this frame's
+        likelihood gate) is set, does it score the estimate at least ``recovery.min_score``?"""
+        if referee is None or not (self.config.update.learn_when_vouched and self._recovery.lost):
             return False
-        referee, _ = self._likelihood_gate()
-        return referee is not None and float(conf[referee, best]) >= self.config.recovery.min_score
+        return float(conf[referee, best]) >= self.config.recovery.min_score
 
     def _learn(self, view: FrameView, estimate: torch.Tensor, step: LearnStep, running: list[Classifier],
                vouched: bool = False) -> bool:

@@ -71,7 +71,11 @@ class EncoderClassifier(nn.Module):
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         """``(N, 1024)`` features -> ``(N,)`` confidences in (0, 1)."""
-        return torch.sigmoid(self.head(self.encoder(x))).squeeze(-1)
+        return self.output(self.encoder(x))
+
+    def output(self, code: torch.Tensor) -> torch.Tensor:
+        """The sigmoid unit: ``(N, 100)`` codes -> ``(N,)`` confidences in (0, 1)."""
+        return torch.sigmoid(self.head(code)).squeeze(-1)
 
     def confidence(self, x: torch.Tensor, precision: str = "float32") -> torch.Tensor:
         """Confidences without autograd; ``precision="bfloat16"`` runs the matrix products in
@@ -108,8 +112,7 @@ class EncoderClassifier(nn.Module):
                 with torch.autocast("cpu", dtype=torch.bfloat16, enabled=low):
                     code = self.encoder(x)
                 # the sigmoid unit and the loss in float32: bfloat16 rounds a confidence near 1 by 0.004
-                out = torch.sigmoid(self.head(code.float())).squeeze(-1)
-                loss = 0.5 * (w * (out - y).pow(2)).sum() / x.shape[0]
+                loss = 0.5 * (w * (self.output(code.float()) - y).pow(2)).sum() / x.shape[0]
                 loss.backward()
                 opt.step()
         return float(loss.detach())
