@@ -69,3 +69,22 @@ def test_box_state_round_trip():
     state = box_to_state(box)
     assert state.tolist() == pytest.approx([12.5 + 31.5, 30 + 19.5, 2.0, 0, 40 / 64, 0])
     assert state_to_box(state) == pytest.approx(box)
+
+
+def test_sampling_grid_is_the_affine_map_of_every_patch_pixel():
+    """The separable grid equals (u, v, 1) @ M^T pixel by pixel: by hand for one matrix, and
+    against the matrix product for random ones."""
+    from caftrack.tracking.warping import _sampling_grid
+
+    m = torch.tensor([[[2.0, 0.5, 10.0], [-1.0, 3.0, -4.0]]])
+    grid = _sampling_grid(m, 4)  # coordinates -1.5, -0.5, 0.5, 1.5
+    assert grid.shape == (1, 4, 4, 2)
+    # row i = 0 (v = -1.5), column j = 3 (u = 1.5): x = 2*1.5 + 0.5*(-1.5) + 10, y = -1.5 - 4.5 - 4
+    assert grid[0, 0, 3].tolist() == [12.25, -10.0]
+    assert grid[0, 3, 0].tolist() == [2 * -1.5 + 0.5 * 1.5 + 10, 1.5 + 4.5 - 4]
+    mats = torch.randn(50, 2, 3, generator=torch.Generator().manual_seed(0))
+    c = torch.arange(32, dtype=torch.float32) - 15.5
+    v, u = torch.meshgrid(c, c, indexing="ij")
+    uv1 = torch.stack([u, v, torch.ones_like(u)], -1).reshape(-1, 3)
+    want = torch.matmul(uv1, mats.transpose(1, 2)).reshape(50, 32, 32, 2)
+    assert torch.allclose(_sampling_grid(mats, 32), want, atol=1e-5)

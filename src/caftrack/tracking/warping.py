@@ -65,11 +65,27 @@ def affine_matrices(states: torch.Tensor) -> torch.Tensor:
 
 
 @functools.lru_cache(maxsize=8)
-def _patch_grid(patch: int) -> torch.Tensor:
-    """``(P*P, 3)`` rows ``(u, v, 1)`` of the patch pixels, row-major (float32, cached)."""
-    coords = torch.arange(patch, dtype=torch.float64) - (patch - 1) / 2
-    v, u = torch.meshgrid(coords, coords, indexing="ij")
-    return torch.stack([u, v, torch.ones_like(u)], -1).reshape(-1, 3).to(torch.float32)
+def _patch_coords(patch: int) -> torch.Tensor:
+    """The ``patch`` coordinates ``j - (patch - 1) / 2`` of a patch row (or column), float32, cached."""
+    return (torch.arange(patch, dtype=torch.float64) - (patch - 1) / 2).to(torch.float32)
+
+
+def _sampling_grid(mats: torch.Tensor, patch: int) -> torch.Tensor:
+    """``(N, patch, patch, 2)`` image coordinates ``(a u + b v) + t`` of every patch pixel for
+    ``(N, 2, 3)`` float32 matrices ``[[a, b, t], ...]``.
+
+    Separable: ``a u`` is computed once per column and ``b v`` once per row, and one broadcast
+    add forms the grid, with the same roundings as the product ``(u, v, 1) @ mats^T`` term by term
+    (speed only: a batched matrix product of N (P*P x 3) @ (3 x 2) took 3.4 ms for 400 particles
+    here, this 0.5 ms; benchmarks/speed.py).
+    """
+    c = _patch_coords(patch)
+    planes = []
+    for k in range(2):  # x, then y
+        au = mats[:, k, 0, None, None] * c[None, None, :]  # (N, 1, P): varies along a row
+        bv = mats[:, k, 1, None, None] * c[None, :, None]  # (N, P, 1): varies down a column
+        planes.append((au + bv).add_(mats[:, k, 2, None, None]))
+    return torch.stack(planes, -1)
 
 
 def warp_patches(gray: torch.Tensor, states: torch.Tensor, patch: int = PATCH_SIZE) -> torch.Tensor:
@@ -77,7 +93,7 @@ def warp_patches(gray: torch.Tensor, states: torch.Tensor, patch: int = PATCH_SI
 
     Bilinear interpolation, all particles in one ``grid_sample`` call. The matrices are
     composed with the pixel -> [-1, 1] normalisation of ``grid_sample`` first, so the grid is
-    one batched matrix product.
+    one separable broadcast (:func:`_sampling_grid`).
     """
     h, w = gray.shape
     n = states.shape[0]
@@ -85,8 +101,8 @@ def warp_patches(gray: torch.Tensor, states: torch.Tensor, patch: int = PATCH_SI
     norm = torch.tensor([[2.0 / max(w - 1, 1)], [2.0 / max(h - 1, 1)]], dtype=torch.float64)
     mats = mats * norm
     mats[:, :, 2] -= 1.0
-    grid = torch.matmul(_patch_grid(patch), mats.to(torch.float32).transpose(1, 2))  # (N, P*P, 2)
+    grid = _sampling_grid(mats.to(torch.float32), patch)  # (N, P, P, 2)
     frame = gray.to(torch.float32).reshape(1, 1, h, w).expand(n, 1, h, w)
-    out = F.grid_sample(frame, grid.reshape(n, patch, patch, 2), mode="bilinear", padding_mode="border",
+    out = F.grid_sample(frame, grid, mode="bilinear", padding_mode="border",
                         align_corners=True)
     return out.reshape(n, patch, patch)
