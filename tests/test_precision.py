@@ -40,6 +40,24 @@ def test_bfloat16_confidences_are_close_to_float32_but_not_equal():
     assert 0 < err.max() < 0.02 and not torch.equal(half, full)
 
 
+def test_bfloat16_confidences_are_autocasts_and_follow_the_fine_tuning():
+    """The bfloat16 path keeps the rounded weights between calls: its numbers are
+    torch.autocast's to the last bit, before and after a fine-tuning changes the weights (a stale
+    copy would give the old network's confidences)."""
+    clf = EncoderClassifier(load_autoencoders(None)["gray"], generator=torch.Generator().manual_seed(0))
+    x = torch.from_numpy(np.load(FIXTURE)[:120].reshape(120, -1).astype(np.float32) / 255.0)
+
+    def autocast():
+        with torch.inference_mode(), torch.autocast("cpu", dtype=torch.bfloat16):
+            return clf(x).float()
+
+    before = clf.confidence(x, "bfloat16")
+    assert torch.equal(before, autocast())
+    clf.fine_tune(x[:100], (torch.arange(100) < 20).float(), 3, 1.0, 2e-3)
+    after = clf.confidence(x, "bfloat16")
+    assert torch.equal(after, autocast()) and not torch.equal(after, before)
+
+
 @pytest.fixture(scope="module")
 def clip():
     seq = load_folder_sequence(CLIP / "img", CLIP / "groundtruth_rect.txt", name="CarDark-100")

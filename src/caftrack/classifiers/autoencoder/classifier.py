@@ -23,6 +23,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 import torch
+import torch.nn.functional as F
 from torch import nn
 
 from ...tracking.warping import box_to_state, warp_patches
@@ -68,6 +69,7 @@ class EncoderClassifier(nn.Module):
         with torch.no_grad():
             self.head.weight.copy_(head if head is not None else head_init(generator, last.out_features))
             self.head.bias.zero_()
+        self._bfloat16: list[tuple[torch.Tensor, torch.Tensor]] | None = None
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         """``(N, 1024)`` features -> ``(N,)`` confidences in (0, 1)."""
@@ -79,12 +81,28 @@ class EncoderClassifier(nn.Module):
 
     def confidence(self, x: torch.Tensor, precision: str = "float32") -> torch.Tensor:
         """Confidences without autograd; ``precision="bfloat16"`` runs the matrix products in
-        bfloat16 (``torch.autocast``; AMX / AVX-512-BF16 on recent x86 CPUs) and returns float32."""
+        bfloat16 (AMX / AVX-512-BF16 on recent x86 CPUs) and returns float32.
+
+        bfloat16 is ``torch.autocast``'s arithmetic (input, weights and biases rounded to
+        bfloat16, the products and sigmoids in bfloat16; the same numbers to the last bit, test)
+        with the rounded weights kept between calls until :meth:`fine_tune` changes them: autocast
+        rounds them again on every call (0.6 of 2.2 ms for 400 particles here; benchmarks/speed.py).
+        """
         with torch.inference_mode():
             if precision == "bfloat16":
-                with torch.autocast("cpu", dtype=torch.bfloat16):
-                    return self.forward(x).float()
+                h = x.to(torch.bfloat16)
+                for weight, bias in self._bfloat16_layers():
+                    h = torch.sigmoid(F.linear(h, weight, bias))
+                return h.squeeze(-1).float()
             return self.forward(x)
+
+    def _bfloat16_layers(self) -> list[tuple[torch.Tensor, torch.Tensor]]:
+        """The encoder's and the sigmoid unit's (weight, bias) in bfloat16, rounded once per set of weights."""
+        if self._bfloat16 is None:
+            linears = [m for m in self.encoder if isinstance(m, nn.Linear)] + [self.head]
+            self._bfloat16 = [(m.weight.detach().to(torch.bfloat16), m.bias.detach().to(torch.bfloat16))
+                              for m in linears]
+        return self._bfloat16
 
     def fine_tune(self, x: torch.Tensor, y: torch.Tensor, iterations: int, learning_rate: float,
                   weight_decay: float, balanced: bool = True, precision: str = "float32") -> float:
@@ -96,6 +114,7 @@ class EncoderClassifier(nn.Module):
         "bfloat16"`` runs the forward and backward matrix products under ``torch.autocast``
         (weights, gradients and the update stay float32).
         """
+        self._bfloat16 = None  # the weights change: confidence() rounds them again
         opt = weight_decay_sgd(self.named_parameters(), learning_rate, weight_decay)
         y = y.to(x.dtype)
         if balanced:
