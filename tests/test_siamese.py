@@ -122,6 +122,24 @@ def test_redetect_finds_the_target_anywhere_in_the_frame():
     assert empty is None or empty.score < find.score
 
 
+def test_redetect_on_two_threads_finds_what_one_thread_finds(monkeypatch):
+    """The whole-frame search runs its crops on two threads with onnxruntime: the same find, to
+    the last bit, as the crops one after another (what cv2.dnn's nets, not thread-safe, get)."""
+    from caftrack.classifiers.nanotrack import NanoTrackNet
+
+    (f0, f1), (b0, b1) = _scene([(20, 20), (240, 170)])
+    clf = _siamese(f0, b0, **{"siamese.readout": "margin"})
+    first = FrameView(f0, 1)
+    first.prediction = box_to_state(b0)
+    clf.look(first)
+    assert clf.net.thread_safe
+    threaded = clf.redetect(FrameView(f1, 2), (b0[2], b0[3]), max_crops=16)
+    monkeypatch.setattr(NanoTrackNet, "thread_safe", property(lambda self: False))
+    serial = clf.redetect(FrameView(f1, 2), (b0[2], b0[3]), max_crops=16)
+    assert threaded is not None and threaded == serial
+    assert not NanoTrackNet(runtime="cv2").thread_safe
+
+
 def _track(name, frames, box):
     return [r for r, _ in make_tracker(name, seed=0, threads=1).track(frames, box)]
 

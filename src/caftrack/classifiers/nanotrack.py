@@ -444,6 +444,12 @@ class NanoTrackNet:
         self.grid_x = np.tile(g, (SCORE_SIZE, 1))
         self.grid_y = np.ascontiguousarray(self.grid_x.T)
 
+    @property
+    def thread_safe(self) -> bool:
+        """Whether :meth:`search` may run from several threads at once: onnxruntime's sessions
+        may, cv2.dnn's nets (``runtime="cv2"``; they hold their input between calls) may not."""
+        return self._ort is not None
+
     # -- networks ------------------------------------------------------------------------------
     def blob(self, crop: np.ndarray) -> np.ndarray:
         """A ``uint8`` BGR crop as the network's input: float32 ``(1, 3, n, n)``, 0-255, RGB when

@@ -28,7 +28,10 @@ the read-out and the proposal convert between the two.
 
 from __future__ import annotations
 
+import functools
 import math
+import os
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 import torch
@@ -51,6 +54,15 @@ def _overlap(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     inter = np.clip(x2 - x1, 0, None) * np.clip(y2 - y1, 0, None)
     union = a[:, 2] * a[:, 3] + b[:, 2] * b[:, 3] - inter
     return np.nan_to_num(np.where(union > 0, inter / np.where(union > 0, union, 1), 0.0))
+
+
+@functools.lru_cache(maxsize=1)
+def _crop_pool(pid: int) -> ThreadPoolExecutor:
+    """Two threads (of process ``pid``: a forked child makes its own) for the whole-frame search's
+    crops: each crop is one onnxruntime run, which releases the GIL, so two run at once on two
+    cores (speed only: the crops are searched independently and compared in their grid order, so
+    the find is the same; Skiing's lost frames 27.6 -> 20.5 ms, benchmarks/speed.py)."""
+    return ThreadPoolExecutor(max_workers=2, thread_name_prefix="caftrack-redetect")
 
 
 def _bgr(view: FrameView) -> np.ndarray:
@@ -130,14 +142,14 @@ class SiameseClassifier(Classifier):
         size = (size[0] * k, size[1] * k)
         cover *= k
         nx, ny = max(1, math.ceil(W / cover)), max(1, math.ceil(H / cover))
+        centers = [((ix + 0.5) * W / nx, (iy + 0.5) * H / ny) for iy in range(ny) for ix in range(nx)]
         best: tuple[float, SearchOutput] | None = None
-        for iy in range(ny):
-            for ix in range(nx):
-                center = ((ix + 0.5) * W / nx, (iy + 0.5) * H / ny)
-                out = self._search(view, center, size)
-                peak = float(out.margin.max())
-                if best is None or peak > best[0]:
-                    best = (peak, out)
+        # onnxruntime's sessions may run from two threads at once; cv2.dnn's nets may not
+        run = _crop_pool(os.getpid()).map if self.net.thread_safe else map
+        for out in run(lambda c: self._search(view, c, size), centers):  # in the grid's order
+            peak = float(out.margin.max())
+            if best is None or peak > best[0]:
+                best = (peak, out)
         if best is None:
             return None
         margin, out = best
