@@ -140,6 +140,31 @@ def test_redetect_on_two_threads_finds_what_one_thread_finds(monkeypatch):
     assert not NanoTrackNet(runtime="cv2").thread_safe
 
 
+def test_size_rate_from_the_readout_falls_where_the_target_is_gone():
+    """``siamese.size_rate = "readout"``: the size blend's confidence is the margin over the
+    reference, high on the target (as the probability), low where the target has gone, where the
+    probability of the map stays higher (it saturates)."""
+    (f0, f1, f2), (b0, b1, _) = _scene([(100, 90), (104, 92), None])
+    margin = {"siamese.readout": "margin", "siamese.overlap": True}
+    rates = {}
+    for rate in ("prob", "readout"):
+        clf = _siamese(f0, b0, **margin, **{"siamese.size_rate": rate})
+        first = FrameView(f0, 1)
+        first.prediction = box_to_state(b0)
+        clf.look(first)  # the reference peak
+        found = []
+        for frame in (f1, f2):
+            view = FrameView(frame, 2)
+            view.prediction = box_to_state(b1)
+            clf.look(view)
+            box, conf = clf.box_at(box_to_state(b1))
+            found.append(conf)
+        rates[rate] = found
+    assert rates["readout"][0] > 0.8 and rates["prob"][0] > 0.8  # on the target: both confident
+    assert rates["readout"][1] < rates["prob"][1]  # gone: the read-out's falls further
+    assert rates["readout"][1] < 0.5 * rates["readout"][0]
+
+
 def _track(name, frames, box):
     return [r for r, _ in make_tracker(name, seed=0, threads=1).track(frames, box)]
 

@@ -166,17 +166,26 @@ class SiameseClassifier(Classifier):
         return False
 
     def box_at(self, estimate) -> tuple[np.ndarray, float] | None:
-        """The box regressed at the estimate's centre and the probability there (None outside the map)."""
+        """The box regressed at the estimate's centre and the confidence there (None outside the
+        map): the probability, or with ``size_rate = "readout"`` the read-out's confidence at the
+        centre (the margin over the reference with readout "margin"; no overlap factor)."""
         assert self.out is not None
         center = estimate[:2].numpy()[None] + HALF
         box = self.out.boxes_at(center)[0]
-        return (box, float(self.out.prob_at(center)[0])) if np.isfinite(box).all() else None
+        if not np.isfinite(box).all():
+            return None
+        s = self.config.siamese
+        if s.size_rate == "readout" and s.readout == "margin":
+            margin = bilinear(self.out.margin, self.out.image_to_map(center), 0.0)[0]
+            return box, float(self._over_reference(margin))
+        return box, float(self.out.prob_at(center)[0])
 
 
 class BoxSize(Refiner):
     """``siamese.box_size``: after the fusion the estimate (and every particle) takes the size of
     the box the network regresses at the estimate's centre, blended as NanoTrack blends its own
-    size: at rate ``size_lr`` x the foreground probability there. Its aspect follows."""
+    size: at rate ``size_lr`` x the foreground probability there (``size_rate = "readout"``: x the
+    read-out's confidence there). Its aspect follows."""
 
     def __init__(self, siamese: SiameseClassifier):
         self.siamese = siamese

@@ -403,6 +403,11 @@ class SiameseConfig(Section):
     #: centre, blended with rate size_lr x probability (NanoTrack's own size update, at the
     #: estimate); its aspect then follows the network's (set motion.aspect_bound = 0)
     box_size: bool = setting(False)
+    #: the confidence in that blend's rate, size_lr x it: "prob" = the foreground probability there
+    #: (NanoTrack's own rule), "readout" = the read-out's confidence there (with readout "margin"
+    #: the margin over the reference peak, which falls when the target is lost, where the
+    #: probability stays near 0.6)
+    size_rate: str = setting("prob", choices=("prob", "readout"))
     # NanoTrack's post-processing that picks its box: cv2.TrackerNano's values
     window_influence: float = setting(0.455, 0.0, 1.0)
     penalty_k: float = setting(0.055, 0.0, 10.0)
