@@ -406,7 +406,7 @@ class SiameseConfig(Section):
     #: the confidence in that blend's rate, size_lr x it: "prob" = the foreground probability there
     #: (NanoTrack's own rule), "readout" = the read-out's confidence there (with readout "margin"
     #: the margin over the reference peak, which falls when the target is lost, where the
-    #: probability stays near 0.6)
+    #: probability stays high: median 0.62 on lost frames). Tried, off: docs/caf-plus.md
     size_rate: str = setting("prob", choices=("prob", "readout"))
     # NanoTrack's post-processing that picks its box: cv2.TrackerNano's values
     window_influence: float = setting(0.455, 0.0, 1.0)

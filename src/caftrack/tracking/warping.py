@@ -77,7 +77,7 @@ def _sampling_grid(mats: torch.Tensor, patch: int) -> torch.Tensor:
     Separable: ``a u`` is computed once per column and ``b v`` once per row, and one broadcast
     add forms the grid, with the same roundings as the product ``(u, v, 1) @ mats^T`` term by term
     (speed only: a batched matrix product of N (P*P x 3) @ (3 x 2) took 3.4 ms for 400 particles
-    here, this 0.5 ms; benchmarks/speed.py).
+    on the project's AMD EPYC VM, this 0.5 ms; docs/caf-plus.md "Speed").
     """
     c = _patch_coords(patch)
     planes = []

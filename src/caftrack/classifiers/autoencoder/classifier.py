@@ -86,7 +86,7 @@ class EncoderClassifier(nn.Module):
         bfloat16 is ``torch.autocast``'s arithmetic (input, weights and biases rounded to
         bfloat16, the products and sigmoids in bfloat16; the same numbers to the last bit, test)
         with the rounded weights kept between calls until :meth:`fine_tune` changes them: autocast
-        rounds them again on every call (0.6 of 2.2 ms for 400 particles here; benchmarks/speed.py).
+        rounds them again on every call (0.6 of 2.2 ms for 400 particles on the AMD EPYC VM).
         """
         with torch.inference_mode():
             if precision == "bfloat16":
