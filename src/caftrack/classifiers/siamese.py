@@ -61,7 +61,8 @@ def _crop_pool(pid: int) -> ThreadPoolExecutor:
     """Two threads (of process ``pid``: a forked child makes its own) for the whole-frame search's
     crops: each crop is one onnxruntime run, which releases the GIL, so two run at once on two
     cores (speed only: the crops are searched independently and compared in their grid order, so
-    the find is the same; Skiing's lost frames 27.6 -> 20.5 ms, benchmarks/speed.py)."""
+    the find is the same; Skiing's look stage, mean over its frames, 27.6 / 21.6 -> 20.5 / 18.6 ms in
+    two alternating rounds)."""
     return ThreadPoolExecutor(max_workers=2, thread_name_prefix="caftrack-redetect")
 
 
@@ -118,14 +119,19 @@ class SiameseClassifier(Classifier):
             return float(self._over_reference(margin))
         return float(1.0 / (1.0 + np.exp(-margin)))
 
+    def _readout(self, centers: np.ndarray) -> np.ndarray:
+        """The read-out at NanoTrack-convention image points ``(N, 2)``, before the overlap factor:
+        the margin over the reference (readout "margin") or the probability; 0 outside the map."""
+        assert self.out is not None
+        if self.config.siamese.readout == "margin":
+            return self._over_reference(bilinear(self.out.margin, self.out.image_to_map(centers), 0.0))
+        return self.out.prob_at(centers, outside=0.0)
+
     def score(self, view, states):
         assert self.out is not None
         s = self.config.siamese
         centers = states[:, :2].numpy() + HALF
-        if s.readout == "margin":
-            conf = self._over_reference(bilinear(self.out.margin, self.out.image_to_map(centers), 0.0))
-        else:
-            conf = self.out.prob_at(centers, outside=0.0)
+        conf = self._readout(centers)
         if s.overlap:
             conf = conf * _overlap(states_to_boxes(states).numpy(), self.out.boxes_at(centers))
         return torch.from_numpy(conf.astype(np.float32))
@@ -168,17 +174,14 @@ class SiameseClassifier(Classifier):
     def box_at(self, estimate) -> tuple[np.ndarray, float] | None:
         """The box regressed at the estimate's centre and the confidence there (None outside the
         map): the probability, or with ``size_rate = "readout"`` the read-out's confidence at the
-        centre (the margin over the reference with readout "margin"; no overlap factor)."""
+        centre (:meth:`_readout`: the margin over the reference with readout "margin"; no overlap factor)."""
         assert self.out is not None
         center = estimate[:2].numpy()[None] + HALF
         box = self.out.boxes_at(center)[0]
         if not np.isfinite(box).all():
             return None
-        s = self.config.siamese
-        if s.size_rate == "readout" and s.readout == "margin":
-            margin = bilinear(self.out.margin, self.out.image_to_map(center), 0.0)[0]
-            return box, float(self._over_reference(margin))
-        return box, float(self.out.prob_at(center)[0])
+        conf = self._readout(center) if self.config.siamese.size_rate == "readout" else self.out.prob_at(center)
+        return box, float(conf[0])
 
 
 class BoxSize(Refiner):
