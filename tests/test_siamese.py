@@ -299,9 +299,11 @@ def test_a_lost_target_is_learned_again_only_where_the_referee_vouches_for_it():
 
 def test_hold_size_keeps_the_size_of_a_lost_target():
     """recovery.hold_size: on every frame scored while the target is lost, the box keeps the size
-    it had (no find in the empty frames moves it); the car is still found again where it returns."""
+    it had (no find in the empty frames moves it: without the own track, whose find on every lost
+    frame brings its size); the car is still found again where it returns."""
     frames, boxes = _scene(_path())
-    base = {**RECOVER, "fusion.gate": "", "fusion.signal": "siamese", "fusion.gate_while_lost": "true"}
+    base = {**RECOVER, "fusion.gate": "", "fusion.signal": "siamese", "fusion.gate_while_lost": "true",
+            "recovery.local_first": "false"}
     held = _track(_variant(**base, **{"recovery.hold_size": "true"}), frames, boxes[0])
     free = _track(_variant(**base), frames, boxes[0])
     lost = [bool(r.info.get("lost", False)) for r in held]
@@ -353,3 +355,100 @@ def test_recovery_searches_on_every_kth_lost_frame_and_not_when_no_find_could_pa
     finder.presence = 0.4
     recovery.search(FrameView(np.zeros((60, 80), np.uint8), 2), [finder], previous)
     assert finder.calls == [2]
+
+
+def test_local_first_tries_the_own_track_before_the_whole_frame_search():
+    """recovery.local_first: the own track's find is taken when it passes the bar (no whole-frame
+    search then); when it does not, the whole-frame search runs; local_score replaces the bar
+    for the local find only (even when gain x presence is above 1), and a whole-frame find then
+    replaces it only if it scores at least gain x the local find's score."""
+    from caftrack.classifiers.base import Classifier, Proposal
+    from caftrack.tracking.config import RecoveryConfig
+    from caftrack.tracking.recovery import Recovery
+
+    class Finder(Classifier):
+        def __init__(self, local, far=0.9):
+            self.presence, self.local, self.far, self.calls = 0.2, local, far, []
+
+        def track_find(self, view):
+            self.calls.append("track")
+            return Proposal((5.0, 5.0), 0.5, 0.1, score=self.local)
+
+        def redetect(self, view, size, max_crops):
+            self.calls.append("frame")
+            return Proposal((50.0, 40.0), 0.5, 0.1, score=self.far)
+
+    previous = box_to_state((10.0, 10.0, 20.0, 20.0))
+    view = FrameView(np.zeros((60, 80), np.uint8), 3)
+
+    def search(local, far=0.9, **settings):
+        recovery = Recovery(RecoveryConfig(enabled=True, threshold=0.5, frames=1, min_score=0.5, gain=2.0, **settings))
+        recovery.observe(0.1)
+        finder = Finder(local, far)
+        find = recovery.search(view, [finder], previous)
+        return (None if find is None else find.center), finder.calls
+
+    assert search(0.6, local_first=True) == ((5.0, 5.0), ["track"])  # 0.6 >= max(0.5, 2 x 0.2)
+    assert search(0.45, local_first=True) == ((50.0, 40.0), ["track", "frame"])  # below the bar
+    # local_score: the local find is taken at 0.45; a far find must score 2 x 0.45 = 0.9
+    assert search(0.45, 0.85, local_first=True, local_score=0.3) == ((5.0, 5.0), ["track", "frame"])
+    assert search(0.45, 0.9, local_first=True, local_score=0.3) == ((50.0, 40.0), ["track", "frame"])
+    assert search(0.2, 0.3, local_first=True, local_score=0.0) == ((5.0, 5.0), ["track", "frame"])  # < min_score
+    assert search(0.2, 0.3, local_first=True) == (None, ["track", "frame"])
+    assert search(0.6) == ((50.0, 40.0), ["frame"])  # off: the own track is not asked
+    recovery = Recovery(RecoveryConfig(enabled=True, threshold=0.5, frames=1, gain=2.0, local_first=True,
+                                       local_score=0.0))
+    recovery.observe(0.1)
+    finder = Finder(0.1)
+    finder.presence = 0.8  # 2 x 0.8 > 1: no whole-frame find could pass, the local one still can
+    assert recovery.search(view, [finder], previous).center == (5.0, 5.0) and finder.calls == ["track"]
+
+
+def test_the_siamese_own_track_is_nanotrack_itself():
+    """With recovery.local_first the Siamese classifier steps NanoTrack's own state on every frame,
+    apart from the fusion: it is caftrack's NanoTrack replica's state to the bit, frame by frame
+    (the replica gives cv2.TrackerNano's boxes, tests/test_nanotrack.py)."""
+    from caftrack.baselines.nanotrack import NanoTrackReplica
+    from caftrack.io.frames import open_source
+
+    src = open_source(CLIP)
+    box = tuple(float(v) for v in src.init_box)
+    frames = [f for f, _ in zip(src, range(25))]
+    tracker = make_tracker("caf-plus[recovery.local_first=true]", seed=0, threads=1)
+    replica = NanoTrackReplica()
+    tracker.init(frames[0], box)
+    replica.init(frames[0], box)
+    siamese = tracker._classifiers[tracker.classifier_names.index("siamese")]
+    apart = 0.0
+    for f in frames[1:]:
+        result = tracker.update(f)
+        replica.update(f)
+        assert siamese.track == (replica.center, replica.size)
+        c, (w, h) = siamese.track
+        apart = max(apart, abs(result.box[0] - (c[0] - w / 2)) + abs(result.box[1] - (c[1] - h / 2)))
+    assert apart > 0.5  # the fusion's box is not the track's: the track is kept apart
+
+
+def test_local_first_leaves_the_boxes_of_a_target_never_lost():
+    """The own track only acts while the target is lost: on the clip (never lost) the boxes are
+    caftrack 0.3's preset's (without it), and the random draws keep their order."""
+    from caftrack.io.frames import open_source
+
+    src = open_source(CLIP)
+    box = tuple(float(v) for v in src.init_box)
+    frames = [f for f, _ in zip(src, range(25))]
+    a = _track("caf-plus-0.3", frames, box)
+    b = _track("caf-plus", frames, box)
+    assert make_tracker("caf-plus").config.recovery.local_first
+    assert not make_tracker("caf-plus-0.3").config.recovery.local_first
+    assert not any(r.info.get("lost", False) for r in b)
+    assert [r.box for r in a] == [r.box for r in b]
+
+
+def test_local_first_still_finds_a_target_that_came_back_elsewhere():
+    """The own track (NanoTrack) cannot follow a car that vanished and came back far away; the
+    whole-frame search still runs when the track's find does not pass, and finds it."""
+    frames, boxes = _scene(_path())
+    on = _track(_variant(**RECOVER, **{"recovery.local_first": "true"}), frames, boxes[0])
+    iou = iou_many(np.array([r.box for r in on[-14:]]), np.array(boxes[-14:]))
+    assert iou[-8:].mean() > 0.6, iou

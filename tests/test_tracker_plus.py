@@ -18,7 +18,7 @@ from caftrack import CAFConfig, CAFTracker
 from caftrack.bench.datasets import load_folder_sequence, load_otb_sequence
 from caftrack.foundation.boxes import iou_many
 from caftrack.registry import make_tracker
-from caftrack.tracking.config import FUSION_MODES, PLUS, PLUS_01, PLUS_02
+from caftrack.tracking.config import FUSION_MODES, PLUS, PLUS_01, PLUS_02, PLUS_03
 
 ROOT = Path(__file__).resolve().parents[1]
 CLIP = ROOT / "data" / "clips" / "CarDark-100"
@@ -70,6 +70,9 @@ def test_plus_preset_values_and_names():
     assert PLUS_02 == documented
     documented.update({"fusion.gate_while_lost": True, "autoencoder.precision": "bfloat16",
                        "autoencoder.tune_precision": "bfloat16"})  # round 5 (0.3)
+    assert PLUS_03 == documented
+    assert make_tracker("caf-plus-0.3").name == "caf-plus-0.3"
+    documented.update({"recovery.local_first": True, "recovery.local_score": 0.0})  # round 6 (0.4)
     assert PLUS == documented
     assert {k: cfg.value(k) for k in documented} == documented
     assert CAFTracker(cfg).name == "caf-plus" and CAFTracker().name == "caf"

@@ -161,6 +161,12 @@ class Classifier:
         Classifiers that only look near the prediction return None."""
         return None
 
+    def track_find(self, view: FrameView) -> Proposal | None:
+        """Optional (``recovery.local_first``): where the classifier's own track, kept apart from
+        the fusion's estimate, has the target on this frame, with its ``score`` on the scale of
+        :meth:`redetect`'s; recovery tries it before the whole-frame search. None by default."""
+        return None
+
     def learn(self, view: FrameView, estimate: torch.Tensor, step: LearnStep) -> bool:
         """Learn from the estimate of this frame; return whether the model was fine-tuned."""
         raise NotImplementedError

@@ -86,6 +86,11 @@ class SiameseClassifier(Classifier):
         self.out: SearchOutput | None = None
         self.reference = ReferencePeak()  # of the logit margin (readout "margin")
         self.refiner = BoxSize(self) if self.config.siamese.box_size else None
+        x, y, w, h = (np.float32(v) for v in box)
+        #: NanoTrack's own state (centre, size; its convention), stepped on every frame with
+        #: ``recovery.local_first`` and never set from the fusion's estimate (:meth:`track_find`)
+        self.track: tuple[tuple[float, float], tuple[float, float]] = (
+            (float(x + w * np.float32(0.5)), float(y + h * np.float32(0.5))), (float(w), float(h)))
 
     def _search(self, view: FrameView, center: tuple[float, float], size: tuple[float, float]) -> SearchOutput:
         return self.net.search(_bgr(view), (center[0] + HALF, center[1] + HALF), size, self.template)
@@ -106,8 +111,30 @@ class SiameseClassifier(Classifier):
         self.peak = float(self.out.margin.max())
         self.reference.first(self.peak)
         self.presence = self._confidence(self.peak)
+        if self.config.recovery.local_first:
+            self._step_track(view)
         s = self.config.siamese
         return self._proposal(self.out, s.seed_fraction, s.seed_std) if s.seed_fraction else None
+
+    def _step_track(self, view: FrameView) -> tuple[SearchOutput, float]:
+        """NanoTrack's own step on this frame (once per frame): its search around its own last
+        state, its windowed best cell as its new state (``cv2.TrackerNano.update``), and the
+        margin at that cell."""
+        def step() -> tuple[SearchOutput, float]:
+            center, size = self.track
+            out = self.net.search(_bgr(view), center, size, self.template)
+            best = out.best()
+            self.track = (best.center, best.size)
+            return out, float(out.margin[best.index])
+        return view.memo("siamese.track", step)
+
+    def track_find(self, view):
+        """``recovery.local_first``: NanoTrack's own box on this frame (its track never follows
+        the fusion, so it keeps the target where the fusion has lost it and NanoTrack has not),
+        ``score`` its margin over the reference (the scale of :meth:`redetect`'s)."""
+        out, margin = self._step_track(view)
+        s = self.config
+        return self._proposal(out, s.recovery.fraction, s.siamese.seed_std, score=self._confidence(margin))
 
     def _over_reference(self, margin):
         """Margins (a number or an array) on the read-out's [0, 1] scale: over the reference peak, clipped."""

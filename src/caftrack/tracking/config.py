@@ -444,6 +444,15 @@ class RecoveryConfig(Section):
     #: the whole-frame search looks for a target of the size the estimate had on the last frame
     #: before the loss (else the last estimate's, which drifts while nothing is seen)
     search_last_size: bool = setting(False)
+    #: local before global (DaSiamRPN's long-term order): while lost, a classifier's own track
+    #: (:meth:`~caftrack.classifiers.base.Classifier.track_find`; the Siamese one's is NanoTrack
+    #: itself, run beside the fusion from the first frame with its own cosine window) is tried
+    #: first, under the same rules, and the whole-frame search runs only if it does not pass
+    local_first: bool = setting(False)
+    #: the own track's find is taken when its score is at least this (the gain rule does not
+    #: apply: the track is continuous from the first frame, not a far place); None: the same
+    #: rules as the whole-frame search's
+    local_score: float | None = setting(None, 0.0, 1.0, kind=float)
 
 
 #: CAFConfig's sections, key -> class
@@ -646,9 +655,8 @@ PLUS_02: dict[str, Any] = {
     "recovery.gain": 2.0,
 }
 
-#: the caf-plus preset: CAFConfig.plus() = CAFConfig().replace(**PLUS): 0.2's and round 5 of
-#: docs/caf-plus.md (chosen on the tuning split, both splits reported there)
-PLUS: dict[str, Any] = {
+#: caftrack 0.3's caf-plus (registry name ``caf-plus-0.3``): 0.2's and round 5 of docs/caf-plus.md
+PLUS_03: dict[str, Any] = {
     **PLUS_02,
     # while the target is lost the Siamese network, which never learns online, referees: its
     # confidence gates the likelihood (tuning split 0.630 -> 0.655 AUC, validation 0.637 -> 0.635)
@@ -657,6 +665,17 @@ PLUS: dict[str, Any] = {
     # unchanged within the seeds' spread on both splits; float32 on CPUs without bfloat16 units
     "autoencoder.precision": "bfloat16",
     "autoencoder.tune_precision": "bfloat16",
+}
+
+#: the caf-plus preset: CAFConfig.plus() = CAFConfig().replace(**PLUS): 0.3's and round 6 of
+#: docs/caf-plus.md (chosen on the tuning split, both splits reported there)
+PLUS: dict[str, Any] = {
+    **PLUS_03,
+    # while the target is lost the prediction moves to NanoTrack's own track (the Siamese network
+    # run beside the fusion from the first frame), unless a whole-frame find scores twice its
+    # score there (tuning split 0.647 -> 0.665 AUC, validation 0.634 -> 0.661, EPYC VM)
+    "recovery.local_first": True,
+    "recovery.local_score": 0.0,
 }
 
 #: caftrack 0.1's caf-plus (registry name ``caf-plus-0.1``): M = 4 without the Siamese classifier,

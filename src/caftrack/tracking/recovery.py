@@ -61,6 +61,12 @@ class Recovery:
         finds = []
         for c in classifiers:
             bar = max(s.min_score, s.gain * c.presence)
+            local = c.track_find(view) if s.local_first else None
+            if local is not None and local.score is not None \
+                    and local.score >= (bar if s.local_score is None else s.local_score):
+                finds.append(local)
+                # a far find must look clearly more like the target than the own track's place too
+                bar = max(bar, s.gain * local.score)
             if bar > 1.0:  # a find's score is a confidence in [0, 1]: none could pass, so no search
                 continue
             p = c.redetect(view, size, s.max_crops)
