@@ -74,6 +74,10 @@ class FrameView:
         """``(H, W)``."""
         return (int(self.image.shape[0]), int(self.image.shape[1]))
 
+    def has(self, key: Any) -> bool:
+        """Whether :meth:`memo` already holds ``key`` in this frame."""
+        return key in self._memo
+
     def memo(self, key: Any, compute: Callable[[], Any]) -> Any:
         """``compute()`` the first time ``key`` is asked for in this frame, the same object after."""
         if key not in self._memo:

@@ -107,12 +107,21 @@ class SiameseClassifier(Classifier):
     def look(self, view):
         assert view.prediction is not None
         _, _, w, h = state_to_box(view.prediction)
-        self.out = self._search(view, (float(view.prediction[0]), float(view.prediction[1])), (w, h))
+        center = (float(view.prediction[0]), float(view.prediction[1]))
+        pending = None
+        if self.config.recovery.local_first and not view.has("siamese.track"):
+            _bgr(view)  # computed here, not in two threads at once
+            # NanoTrack's own step and the fusion's search are independent: with onnxruntime
+            # (sessions release the GIL, thread-safe) they run on two threads at once
+            pending = _crop_pool(os.getpid()).submit(self._step_track, view) if self.net.thread_safe else None
+        self.out = self._search(view, center, (w, h))
+        if pending is not None:
+            pending.result()
+        elif self.config.recovery.local_first:
+            self._step_track(view)  # memoised: already stepped if recovery asked for its find
         self.peak = float(self.out.margin.max())
         self.reference.first(self.peak)
         self.presence = self._confidence(self.peak)
-        if self.config.recovery.local_first:
-            self._step_track(view)
         s = self.config.siamese
         return self._proposal(self.out, s.seed_fraction, s.seed_std) if s.seed_fraction else None
 
