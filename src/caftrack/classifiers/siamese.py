@@ -19,6 +19,9 @@ classifier of the fusion (paper III.B, with M = 5 in caf-plus):
   particle's box with the box the network regresses there.
 * :meth:`~SiameseClassifier.redetect`: the whole frame, searched in crops at the target's scale,
   for the recovery policy (:mod:`caftrack.tracking.recovery`) when the target is lost.
+* :meth:`~SiameseClassifier.track_find` (``recovery.local_first``): NanoTrack itself, run beside
+  the fusion from the first frame (its own state, search, cosine window and size update, never set
+  from the fusion's estimate); while the target is lost, recovery looks at its box first.
 * :meth:`~SiameseClassifier.learn`: the network is not fine-tuned; the margin's reference peak
   follows the learned frames (as the correlation filter's does).
 

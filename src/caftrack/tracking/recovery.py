@@ -15,6 +15,13 @@ look clearly more like the target than the near one, or a look-alike would pull 
 prediction moves there before the classifiers look (:meth:`caftrack.tracking.motion.MotionModel.relocate`)
 and ``fraction`` of the particles are drawn around it; the fusion then decides, as on any frame.
 
+With ``local_first`` (caf-plus since 0.4) a classifier's own track is asked first
+(:meth:`caftrack.classifiers.base.Classifier.track_find`: the Siamese one's is NanoTrack itself,
+run beside the fusion, whose cosine window keeps the neighbourhood of its own last position: local
+before global, as DaSiamRPN's long-term mode). Its find is taken when it scores at least
+``local_score`` (caf-plus: 0, whenever lost; unset: the whole-frame rules above), and a whole-frame
+find then replaces it only if it scores at least ``gain`` times the track's score as well.
+
 With ``hold_size`` the estimate keeps the prediction's size while lost (:func:`hold_size`).
 While lost, the update policy learns nothing when ``update.pause_when_lost`` is set (caf-plus),
 so that the models are not taught the occluder or the background.
@@ -53,7 +60,8 @@ class Recovery:
         return self.low >= self.settings.frames
 
     def search(self, view: FrameView, classifiers: Sequence[Classifier], previous: torch.Tensor) -> Proposal | None:
-        """While lost (and enabled): the best whole-frame find scoring at least ``min_score``, else None."""
+        """While lost (and enabled): the own track's find or the best whole-frame find, under the
+        rules of the module docstring, else None."""
         s = self.settings
         if not (s.enabled and self.lost) or (self.low - s.frames) % s.every:
             return None
