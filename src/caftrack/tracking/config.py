@@ -446,12 +446,12 @@ class RecoveryConfig(Section):
     search_last_size: bool = setting(False)
     #: local before global (DaSiamRPN's long-term order): while lost, a classifier's own track
     #: (:meth:`~caftrack.classifiers.base.Classifier.track_find`; the Siamese one's is NanoTrack
-    #: itself, run beside the fusion from the first frame with its own cosine window) is tried
-    #: first, under the same rules, and the whole-frame search runs only if it does not pass
+    #: itself, run beside the fusion from the first frame with its own cosine window) is asked
+    #: first; once its find is taken, a whole-frame find must also score ``gain`` x the track's
     local_first: bool = setting(False)
-    #: the own track's find is taken when its score is at least this (the gain rule does not
-    #: apply: the track is continuous from the first frame, not a far place); None: the same
-    #: rules as the whole-frame search's
+    #: the own track's find is taken when its score is at least this (neither ``min_score`` nor the
+    #: gain over the presence applies: the track is continuous from the first frame, not a far
+    #: place); None: the whole-frame search's rules
     local_score: float | None = setting(None, 0.0, 1.0, kind=float)
 
 
