@@ -407,7 +407,9 @@ def test_local_first_tries_the_own_track_before_the_whole_frame_search():
 def test_the_siamese_own_track_is_nanotrack_itself():
     """With recovery.local_first the Siamese classifier steps NanoTrack's own state on every frame,
     apart from the fusion: it is caftrack's NanoTrack replica's state to the bit, frame by frame
-    (the replica gives cv2.TrackerNano's boxes, tests/test_nanotrack.py)."""
+    (the replica gives cv2.TrackerNano's boxes, tests/test_nanotrack.py). Both step with
+    NanoTrackState.step; what this checks is that the track starts at the first box, is stepped
+    exactly once a frame (recovery and look share the step) and is never set from the fusion."""
     from caftrack.baselines.nanotrack import NanoTrackReplica
     from caftrack.io.frames import open_source
 
@@ -423,8 +425,8 @@ def test_the_siamese_own_track_is_nanotrack_itself():
     for f in frames[1:]:
         result = tracker.update(f)
         replica.update(f)
-        assert siamese.track == (replica.center, replica.size)
-        c, (w, h) = siamese.track
+        assert siamese.track == replica.state
+        c, (w, h) = siamese.track.center, siamese.track.size
         apart = max(apart, abs(result.box[0] - (c[0] - w / 2)) + abs(result.box[1] - (c[1] - h / 2)))
     assert apart > 0.5  # the fusion's box is not the track's: the track is kept apart
 

@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..classifiers.nanotrack import NanoTrackNet, NanoTrackParams, SearchOutput
+from ..classifiers.nanotrack import NanoTrackNet, NanoTrackParams, NanoTrackState, SearchOutput
 from ..foundation.boxes import Box, validate_box
 from ..foundation.errors import CaftrackError
 from ..foundation.interface import Tracker, TrackResult
@@ -50,24 +50,19 @@ class NanoTrackReplica(Tracker):
                  net: NanoTrackNet | None = None, runtime: str = "onnxruntime", threads: int = 1) -> None:
         self.net = net or NanoTrackNet(params, models, runtime=runtime, threads=threads)
         self.template: np.ndarray | None = None
-        self.center: tuple[float, float] = (0.0, 0.0)
-        self.size: tuple[float, float] = (0.0, 0.0)
+        self.state = NanoTrackState((0.0, 0.0), (0.0, 0.0))
         self.last: SearchOutput | None = None
 
     def init(self, frame: np.ndarray, box: Box) -> None:
         b = validate_box(box, np.asarray(frame).shape)
-        x, y, w, h = (_F32(v) for v in b)
         self.template = self.net.template(frame, b)
-        self.center = (float(x + w * _F32(0.5)), float(y + h * _F32(0.5)))
-        self.size = (float(w), float(h))
+        self.state = NanoTrackState.of_box(b)
         self.last = None
 
     def update(self, frame: np.ndarray) -> TrackResult:
         if self.template is None:
             raise CaftrackError("update() called before init()")
-        out = self.net.search(frame, self.center, self.size, self.template)
-        best = out.best()
-        self.center, self.size = best.center, best.size
+        out, best = self.state.step(self.net, frame, self.template)
         self.last = out
         info = {"state": best.box, "prob": best.prob, "index": best.index, "timings": dict(out.seconds)}
         box = (float(best.rect[0]), float(best.rect[1]), float(best.rect[2]), float(best.rect[3]))

@@ -540,6 +540,29 @@ class NanoTrackNet:
                             seconds={"crop": t1 - t0, "backbone": t2 - t1, "head": t3 - t2, "post": t4 - t3})
 
 
+@dataclass
+class NanoTrackState:
+    """NanoTrack's tracking state as ``cv2.TrackerNano`` keeps it: the target's centre (x + w/2,
+    y + h/2) and size (w, h), float32 values. :meth:`step` is ``cv2.TrackerNano.update``'s."""
+
+    center: tuple[float, float]
+    size: tuple[float, float]
+
+    @classmethod
+    def of_box(cls, box: tuple[float, float, float, float]) -> NanoTrackState:
+        """The state of a 0-based ``(x, y, w, h)`` box (``cv2.TrackerNano.init``)."""
+        x, y, w, h = (_F32(v) for v in box)
+        return cls((float(x + w * _F32(0.5)), float(y + h * _F32(0.5))), (float(w), float(h)))
+
+    def step(self, net: NanoTrackNet, frame: np.ndarray,
+             template: np.ndarray) -> tuple[SearchOutput, NanoTrackBox]:
+        """One tracking step: ``net``'s search around the state, the state moved to its best cell's box."""
+        out = net.search(frame, self.center, self.size, template)
+        best = out.best()
+        self.center, self.size = best.center, best.size
+        return out, best
+
+
 def _ort_session(path: Path, role: str, threads: int) -> Any:
     try:
         import onnxruntime as ort
@@ -571,6 +594,7 @@ def _read_net(path: Path, role: str) -> Any:
 
 __all__ = [
     "CropGeometry", "EXEMPLAR_SIZE", "INSTANCE_SIZE", "MODEL_FILES", "NanoTrackBox", "NanoTrackModels",
-    "NanoTrackNet", "NanoTrackParams", "RUNTIMES", "SCORE_SIZE", "STRIDE", "SearchOutput", "as_bgr", "bilinear",
-    "crop_square", "nanotrack_model_paths", "search_scale", "shipped_models_dir", "template_crop_size",
+    "NanoTrackNet", "NanoTrackParams", "NanoTrackState", "RUNTIMES", "SCORE_SIZE", "STRIDE", "SearchOutput",
+    "as_bgr", "bilinear", "crop_square", "nanotrack_model_paths", "search_scale", "shipped_models_dir",
+    "template_crop_size",
 ]

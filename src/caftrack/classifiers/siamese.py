@@ -41,7 +41,16 @@ import torch
 
 from ..tracking.warping import ASPECT, PATCH_SIZE, SCALE, box_to_state, state_to_box, states_to_boxes
 from .base import Classifier, FrameView, Proposal, Refiner
-from .nanotrack import NanoTrackNet, NanoTrackParams, SearchOutput, as_bgr, bilinear, search_scale
+from .nanotrack import (
+    NanoTrackBox,
+    NanoTrackNet,
+    NanoTrackParams,
+    NanoTrackState,
+    SearchOutput,
+    as_bgr,
+    bilinear,
+    search_scale,
+)
 from .running_average import ReferencePeak
 
 #: NanoTrack's centre is half a pixel right of and below caftrack's (x + w/2 against x + (w-1)/2)
@@ -61,12 +70,13 @@ def _overlap(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 @functools.lru_cache(maxsize=1)
 def _crop_pool(pid: int) -> ThreadPoolExecutor:
-    """Two threads (of process ``pid``: a forked child makes its own) for the whole-frame search's
-    crops: each crop is one onnxruntime run, which releases the GIL, so two run at once on two
-    cores (speed only: the crops are searched independently and compared in their grid order, so
-    the find is the same; Skiing's look stage, mean over its frames, 27.6 / 21.6 -> 20.5 / 18.6 ms in
+    """Two threads (of process ``pid``: a forked child makes its own) for the Siamese searches that
+    are independent of each other: the whole-frame search's crops, and NanoTrack's own step beside
+    the fusion's search. Each is one onnxruntime run, which releases the GIL, so two run at once on
+    two cores (speed only: the same outputs; the crops are compared in their grid order, so the
+    find is the same; Skiing's look stage, mean over its frames, 27.6 / 21.6 -> 20.5 / 18.6 ms in
     two alternating rounds)."""
-    return ThreadPoolExecutor(max_workers=2, thread_name_prefix="caftrack-redetect")
+    return ThreadPoolExecutor(max_workers=2, thread_name_prefix="caftrack-siamese")
 
 
 def _bgr(view: FrameView) -> np.ndarray:
@@ -89,17 +99,14 @@ class SiameseClassifier(Classifier):
         self.out: SearchOutput | None = None
         self.reference = ReferencePeak()  # of the logit margin (readout "margin")
         self.refiner = BoxSize(self) if self.config.siamese.box_size else None
-        x, y, w, h = (np.float32(v) for v in box)
-        #: NanoTrack's own state (centre, size; its convention), stepped on every frame with
-        #: ``recovery.local_first`` and never set from the fusion's estimate (:meth:`track_find`)
-        self.track: tuple[tuple[float, float], tuple[float, float]] = (
-            (float(x + w * np.float32(0.5)), float(y + h * np.float32(0.5))), (float(w), float(h)))
+        #: NanoTrack's own state, stepped on every frame with ``recovery.local_first`` and never
+        #: set from the fusion's estimate (:meth:`track_find`)
+        self.track = NanoTrackState.of_box(box)
 
     def _search(self, view: FrameView, center: tuple[float, float], size: tuple[float, float]) -> SearchOutput:
         return self.net.search(_bgr(view), (center[0] + HALF, center[1] + HALF), size, self.template)
 
-    def _proposal(self, out: SearchOutput, fraction: float, std: float, score: float | None = None) -> Proposal:
-        best = out.best()
+    def _proposal(self, best: NanoTrackBox, fraction: float, std: float, score: float | None = None) -> Proposal:
         scale = None
         if self.config.siamese.seed_scale:  # the box's area at the tracker's fixed aspect
             w, h = best.size
@@ -126,27 +133,20 @@ class SiameseClassifier(Classifier):
         self.reference.first(self.peak)
         self.presence = self._confidence(self.peak)
         s = self.config.siamese
-        return self._proposal(self.out, s.seed_fraction, s.seed_std) if s.seed_fraction else None
+        return self._proposal(self.out.best(), s.seed_fraction, s.seed_std) if s.seed_fraction else None
 
-    def _step_track(self, view: FrameView) -> tuple[SearchOutput, float]:
-        """NanoTrack's own step on this frame (once per frame): its search around its own last
-        state, its windowed best cell as its new state (``cv2.TrackerNano.update``), and the
-        margin at that cell."""
-        def step() -> tuple[SearchOutput, float]:
-            center, size = self.track
-            out = self.net.search(_bgr(view), center, size, self.template)
-            best = out.best()
-            self.track = (best.center, best.size)
-            return out, float(out.margin[best.index])
-        return view.memo("siamese.track", step)
+    def _step_track(self, view: FrameView) -> tuple[SearchOutput, NanoTrackBox]:
+        """NanoTrack's own step on this frame, once per frame (:meth:`NanoTrackState.step`)."""
+        return view.memo("siamese.track", lambda: self.track.step(self.net, _bgr(view), self.template))
 
     def track_find(self, view):
         """``recovery.local_first``: NanoTrack's own box on this frame (its track never follows
         the fusion, so it keeps the target where the fusion has lost it and NanoTrack has not),
         ``score`` its margin over the reference (the scale of :meth:`redetect`'s)."""
-        out, margin = self._step_track(view)
+        out, best = self._step_track(view)
+        margin = float(out.margin[best.index])
         s = self.config
-        return self._proposal(out, s.recovery.fraction, s.siamese.seed_std, score=self._confidence(margin))
+        return self._proposal(best, s.recovery.fraction, s.siamese.seed_std, score=self._confidence(margin))
 
     def _over_reference(self, margin):
         """Margins (a number or an array) on the read-out's [0, 1] scale: over the reference peak, clipped."""
