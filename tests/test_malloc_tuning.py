@@ -48,11 +48,15 @@ linux_only = pytest.mark.skipif(not sys.platform.startswith("linux"), reason="gl
 
 @linux_only
 def test_tuned_frames_take_far_fewer_fresh_pages():
+    """Against glibc's default mmap threshold (128 KB) held fixed, every per-frame array is mapped
+    and zero-filled anew (about 9,700 faults a frame here); tuned, they come from the heap (tens).
+    Not against glibc left to itself: its threshold moves with the frees, so its count ranged
+    from 15 to 810 a frame over four runs of this probe, and a comparison with it was flaky."""
     applied, tuned = _probe()
-    skipped, untuned = _probe(CAFTRACK_MALLOC_TUNING="0")
+    skipped, mapped = _probe(MALLOC_MMAP_THRESHOLD_="131072")
     assert applied and not skipped
-    assert untuned > 20  # without it, every frame maps and zero-fills new pages
-    assert tuned < 0.5 * untuned
+    assert mapped > 1000  # the probe's arrays are above 128 KB: each one is a fresh mapping
+    assert tuned < 0.05 * mapped
 
 
 @linux_only

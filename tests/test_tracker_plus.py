@@ -72,13 +72,14 @@ def test_plus_preset_values_and_names():
                        "autoencoder.tune_precision": "bfloat16"})  # round 5 (0.3)
     assert PLUS_03 == documented
     assert make_tracker("caf-plus-0.3").name == "caf-plus-0.3"
-    documented.update({"recovery.local_first": True, "recovery.local_score": 0.0})  # round 6 (0.4)
+    documented.update({"recovery.local_first": True, "recovery.local_score": 0.0,  # round 6 (0.4)
+                       "particles.num_particles": 300})  # round 7 (0.5)
     assert PLUS == documented
     assert {k: cfg.value(k) for k in documented} == documented
     assert CAFTracker(cfg).name == "caf-plus" and CAFTracker().name == "caf"
     assert CAFTracker(cfg.replace(motion__velocity=0.5)).name == "caf-custom"
     assert make_tracker("caf-plus").config == cfg
-    assert make_tracker("caf-plus[particles.num_particles=300]").config == cfg.replace(particles__num_particles=300)
+    assert make_tracker("caf-plus[particles.num_particles=400]").config == cfg.replace(particles__num_particles=400)
     old = make_tracker("caf-plus-0.1")
     assert old.name == "caf-plus-0.1" and old.config.classifiers == ("gray", "gradient", "dcf", "color")
     assert (old.config.motion.velocity, old.config.scale.enabled, old.config.motion.aspect_bound) == (0.5, True, 1.0)

@@ -14,7 +14,7 @@ from .foundation.errors import CaftrackError
 from .foundation.interface import Tracker, TrackResult
 from .tracking.config import CAFConfig
 
-__version__ = "0.4.0"
+__version__ = "0.5.0"
 
 __all__ = ["Box", "CAFConfig", "CAFTracker", "CaftrackError", "Tracker", "TrackResult", "__version__"]
 

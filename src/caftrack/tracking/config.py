@@ -297,6 +297,12 @@ class AutoencoderConfig(Section):
     #: iterations, lr 1 (the paper's offline rate) adapts; 0.1 barely moves the classifier.
     learning_rate: float = setting(1.0, 0.0, 100.0)
     weight_decay: float = setting(2e-3, 0.0, 1.0)  # gap: DLT's online weightPenaltyL2
+    #: caf-plus: the online fine-tuning keeps the encoder's first N layers as they were after the
+    #: first frame and tunes the layers above them and the sigmoid unit (0 = the paper and DLT: all
+    #: layers; 1 = the 1024-500 layer fixed, as MDNet (Nam & Han, CVPR 2016) keeps its shared
+    #: layers fixed online and updates only its top layers). 0 or 1: the code layer and the unit
+    #: always learn.
+    online_frozen_layers: int = setting(0, 0, 1)
     #: Gap: negatives are shifted by N(0, (size/spread)^2) and rejected while inside
     #: ``min_shift`` of the box, as in DLT's sampleNeg (width 8, a quarter of the box).
     negative_spread: float = setting(8.0, 0.0, 1000.0, lo_open=True)
@@ -676,6 +682,12 @@ PLUS: dict[str, Any] = {
     # score there (tuning split 0.647 -> 0.665 AUC, validation 0.634 -> 0.661, EPYC VM)
     "recovery.local_first": True,
     "recovery.local_score": 0.0,
+    # 300 particles instead of 0.1's 400 (caftrack 0.5, a speed setting; 0.4's preset is
+    # caf-plus[particles.num_particles=400]): since the network's box sets every particle's size
+    # and aspect (siamese.box_size) they search two dimensions, not four, and half of them are
+    # seeds. Tuning split 0.666 / 0.920 against 0.665 / 0.921, validation 0.662 / 0.931 against
+    # 0.661 / 0.933; 200 tied on the tuning split and lost 0.009 AUC on the validation split
+    "particles.num_particles": 300,
 }
 
 #: caftrack 0.1's caf-plus (registry name ``caf-plus-0.1``): M = 4 without the Siamese classifier,

@@ -96,26 +96,43 @@ class EncoderClassifier(nn.Module):
                 return h.squeeze(-1).float()
             return self.forward(x)
 
+    def linears(self) -> list[nn.Linear]:
+        """The encoder's linear layers, then the sigmoid unit's."""
+        return [m for m in self.encoder if isinstance(m, nn.Linear)] + [self.head]
+
     def _bfloat16_layers(self) -> list[tuple[torch.Tensor, torch.Tensor]]:
         """The encoder's and the sigmoid unit's (weight, bias) in bfloat16, rounded once per set of weights."""
         if self._bfloat16 is None:
-            linears = [m for m in self.encoder if isinstance(m, nn.Linear)] + [self.head]
             self._bfloat16 = [(m.weight.detach().to(torch.bfloat16), m.bias.detach().to(torch.bfloat16))
-                              for m in linears]
+                              for m in self.linears()]
         return self._bfloat16
 
     def fine_tune(self, x: torch.Tensor, y: torch.Tensor, iterations: int, learning_rate: float,
-                  weight_decay: float, balanced: bool = True, precision: str = "float32") -> float:
+                  weight_decay: float, balanced: bool = True, precision: str = "float32",
+                  frozen: int = 0) -> float:
         """Full-batch gradient descent for ``iterations`` steps; returns the final loss.
 
         ``balanced`` (gap, docs/deviations.md): each class gets half of the loss, so that 10
         positives are not outvoted by 100 negatives (otherwise the target's confidence stays far
         below tau = 0.8 and the classifiers are fine-tuned on every frame). ``precision=
         "bfloat16"`` runs the forward and backward matrix products under ``torch.autocast``
-        (weights, gradients and the update stay float32).
+        (weights, gradients and the update stay float32). ``frozen``: the encoder's first
+        ``frozen`` layers keep their weights (no gradient, no weight decay); their output on ``x``
+        is computed once instead of once per iteration (caf-plus's online fine-tuning,
+        ``autoencoder.online_frozen_layers``).
         """
+        if not 0 <= frozen < len(self.linears()) - 1:
+            raise ValueError(f"frozen must be in [0, {len(self.linears()) - 2}] encoder layers, got {frozen}")
         self._bfloat16 = None  # the weights change: confidence() rounds them again
-        opt = weight_decay_sgd(self.named_parameters(), learning_rate, weight_decay)
+        low = precision == "bfloat16"
+        split = 2 * frozen  # each encoder layer is a Linear and its Sigmoid
+        fixed, trained = self.encoder[:split], self.encoder[split:]
+        if frozen:
+            with torch.no_grad(), torch.autocast("cpu", dtype=torch.bfloat16, enabled=low):
+                x = fixed(x)
+        named = [(f"encoder.{n}", p) for n, p in trained.named_parameters()]
+        opt = weight_decay_sgd(named + [(f"head.{n}", p) for n, p in self.head.named_parameters()],
+                               learning_rate, weight_decay)
         y = y.to(x.dtype)
         if balanced:
             n_pos = float(y.sum())
@@ -124,12 +141,11 @@ class EncoderClassifier(nn.Module):
         else:
             w = torch.ones_like(y)
         loss = torch.zeros(())
-        low = precision == "bfloat16"
         with torch.enable_grad():
             for _ in range(iterations):
                 opt.zero_grad(set_to_none=True)
                 with torch.autocast("cpu", dtype=torch.bfloat16, enabled=low):
-                    code = self.encoder(x)
+                    code = trained(x)
                 # the sigmoid unit and the loss in float32: bfloat16 rounds a confidence near 1 by 0.004
                 loss = 0.5 * (w * (self.output(code.float()) - y).pow(2)).sum() / x.shape[0]
                 loss.backward()
@@ -180,12 +196,13 @@ class AutoencoderClassifier(Classifier):
                           RuntimeWarning, stacklevel=2)
         return Autoencoders(a.weights, tuple(names))
 
-    def _fine_tune(self, positives: torch.Tensor, negatives: torch.Tensor, iterations: int, lr: float) -> None:
+    def _fine_tune(self, positives: torch.Tensor, negatives: torch.Tensor, iterations: int, lr: float,
+                   frozen: int = 0) -> None:
         assert self.net is not None
         patches = torch.cat([positives, negatives])
         labels = torch.cat([torch.ones(len(positives)), torch.zeros(len(negatives))])
         self.net.fine_tune(channel_features(patches, self.channel), labels, iterations, lr, self.settings.weight_decay,
-                           precision=self.settings.tune_precision)
+                           precision=self.settings.tune_precision, frozen=frozen)
 
     def start(self, view, box):
         """III.B: the offline-trained encoder, fine-tuned on the first frame's samples."""
@@ -216,5 +233,5 @@ class AutoencoderClassifier(Classifier):
         if not step.fine_tune:
             return False
         negatives = _negatives(view, estimate, s.num_negatives, self.generator, s)
-        self._fine_tune(self.pool.positives(), negatives, s.iterations, s.learning_rate)
+        self._fine_tune(self.pool.positives(), negatives, s.iterations, s.learning_rate, s.online_frozen_layers)
         return True

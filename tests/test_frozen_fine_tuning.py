@@ -1,0 +1,107 @@
+"""``autoencoder.online_frozen_layers``: the online fine-tuning keeps the encoder's first layer
+fixed and tunes the layers above it (MDNet's online rule), computed once instead of per iteration."""
+
+from __future__ import annotations
+
+import copy
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from caftrack import CAFConfig, CAFTracker
+from caftrack.bench.datasets import load_folder_sequence
+from caftrack.classifiers.autoencoder.classifier import EncoderClassifier
+from caftrack.classifiers.autoencoder.weights import load_autoencoders
+from caftrack.foundation.errors import ConfigError
+
+FIXTURE = Path(__file__).parent / "fixtures" / "cifar10-test-gray-500.npy"
+CLIP = Path(__file__).resolve().parents[1] / "data" / "clips" / "CarDark-100"
+
+
+@pytest.fixture(scope="module")
+def clip():
+    seq = load_folder_sequence(CLIP / "img", CLIP / "groundtruth_rect.txt", name="CarDark-100")
+    return [seq.read_frame(i) for i in range(5)], np.asarray(seq.ground_truth[:5])
+
+
+def _data(n_pos: int = 10, n_neg: int = 50) -> tuple[torch.Tensor, torch.Tensor]:
+    x = torch.from_numpy(np.load(FIXTURE)[: n_pos + n_neg].reshape(n_pos + n_neg, -1).astype(np.float32) / 255.0)
+    return x, torch.cat([torch.ones(n_pos), torch.zeros(n_neg)])
+
+
+def _network() -> EncoderClassifier:
+    return EncoderClassifier(load_autoencoders(None)["gray"], generator=torch.Generator().manual_seed(0))
+
+
+def test_the_first_layer_keeps_its_weights_and_the_rest_learns():
+    x, y = _data()
+    net = _network()
+    before = copy.deepcopy(net.state_dict())
+    loss_start = copy.deepcopy(net).fine_tune(x, y, 1, 1.0, 2e-3, frozen=1)
+    loss = net.fine_tune(x, y, 10, 1.0, 2e-3, frozen=1)
+    after = net.state_dict()
+    assert torch.equal(after["encoder.0.weight"], before["encoder.0.weight"])  # no step, no weight decay
+    assert torch.equal(after["encoder.0.bias"], before["encoder.0.bias"])
+    for name in ("encoder.2.weight", "encoder.2.bias", "head.weight", "head.bias"):
+        assert not torch.equal(after[name], before[name]), name
+    assert loss < 0.9 * loss_start
+
+
+def test_one_frozen_step_is_plain_sgd_on_the_upper_layers_by_hand():
+    """One iteration at lr 0.5, weight decay 0.01 against the update written out: for every
+    weight W above the first layer W - lr (dL/dW + wd W), for every bias b - lr dL/db, with the
+    gradient of the class-balanced loss 0.5 sum(w (y_hat - y)^2) / m taken by autograd on a float64
+    copy whose first layer's output is a constant."""
+    x, y = _data(6, 24)
+    net = _network()
+    ref = copy.deepcopy(net).double()
+    net.fine_tune(x, y, 1, 0.5, 0.01, frozen=1)
+    with torch.no_grad():
+        h1 = torch.sigmoid(ref.encoder[0](x.double()))
+    w = torch.where(y > 0.5, 30 / (2 * 6), 30 / (2 * 24)).double()
+    out = torch.sigmoid(ref.head(torch.sigmoid(ref.encoder[2](h1)))).squeeze(-1)
+    loss = 0.5 * (w * (out - y.double()) ** 2).sum() / 30
+    params = {"encoder.2.weight": ref.encoder[2].weight, "encoder.2.bias": ref.encoder[2].bias,
+              "head.weight": ref.head.weight, "head.bias": ref.head.bias}
+    grads = dict(zip(params, torch.autograd.grad(loss, list(params.values()))))
+    got = net.state_dict()
+    for name, p in params.items():
+        decay = 0.01 if name.endswith("weight") else 0.0
+        expected = p.detach() - 0.5 * (grads[name] + decay * p.detach())
+        assert torch.allclose(got[name].double(), expected, atol=1e-6, rtol=1e-5), name
+        assert not torch.allclose(got[name].double(), p.detach(), atol=1e-7), name  # it moved
+
+
+def test_frozen_zero_is_the_whole_network_and_bounds_are_checked():
+    x, y = _data()
+    a, b = _network(), _network()
+    assert a.fine_tune(x, y, 3, 1.0, 2e-3) == b.fine_tune(x, y, 3, 1.0, 2e-3, frozen=0)
+    assert all(torch.equal(p, q) for p, q in zip(a.state_dict().values(), b.state_dict().values()))
+    assert not torch.equal(a.encoder[0].weight, _network().encoder[0].weight)  # all layers learned
+    with pytest.raises(ValueError, match="frozen"):
+        a.fine_tune(x, y, 1, 1.0, 2e-3, frozen=2)  # the code layer always learns
+    with pytest.raises(ConfigError, match="online_frozen_layers"):
+        CAFConfig().replace(autoencoder__online_frozen_layers=2)
+
+
+def test_the_tracker_keeps_the_first_layer_it_had_after_the_first_frame(clip):
+    """On the bundled clip with fine-tuning on every frame (tau = 1): the first layer is what the
+    first frame's fine-tuning made it, the code layer moved on; with 0 both moved."""
+    frames, gt = clip
+    cfg = CAFConfig(threads=1, seed=0).replace(particles__num_particles=200, update__threshold=1.0)
+    layers = {}
+    for frozen in (0, 1):
+        tracker = CAFTracker(cfg.replace(autoencoder__online_frozen_layers=frozen))
+        tracker.init(frames[0], gt[0])
+        first = {c.name: copy.deepcopy(c.net.state_dict()) for c in tracker._classifiers}
+        updated = [tracker.update(f).info["updated"] for f in frames[1:5]]
+        assert all(updated)
+        layers[frozen] = {c.name: (first[c.name], c.net.state_dict()) for c in tracker._classifiers}
+    for name in ("gray", "gradient"):
+        start, end = layers[1][name]
+        assert torch.equal(start["encoder.0.weight"], end["encoder.0.weight"])
+        assert not torch.equal(start["encoder.2.weight"], end["encoder.2.weight"])
+        start, end = layers[0][name]
+        assert not torch.equal(start["encoder.0.weight"], end["encoder.0.weight"])
