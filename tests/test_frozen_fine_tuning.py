@@ -49,39 +49,42 @@ def test_the_first_layer_keeps_its_weights_and_the_rest_learns():
     assert loss < 0.9 * loss_start
 
 
-def test_one_frozen_step_is_plain_sgd_on_the_upper_layers_by_hand():
+@pytest.mark.parametrize("frozen", [0, 1])
+def test_one_step_is_plain_sgd_on_the_layers_that_learn_by_hand(frozen):
     """One iteration at lr 0.5, weight decay 0.01 against the update written out: for every
-    weight W above the first layer W - lr (dL/dW + wd W), for every bias b - lr dL/db, with the
-    gradient of the class-balanced loss 0.5 sum(w (y_hat - y)^2) / m taken by autograd on a float64
-    copy whose first layer's output is a constant."""
+    weight W that learns W - lr (dL/dW + wd W), for every bias b - lr dL/db, with the gradient of
+    the class-balanced loss 0.5 sum(w (y_hat - y)^2) / m taken by autograd on a float64 copy; with
+    ``frozen = 1`` the first layer's output is a constant and its weights do not move."""
     x, y = _data(6, 24)
     net = _network()
     ref = copy.deepcopy(net).double()
-    net.fine_tune(x, y, 1, 0.5, 0.01, frozen=1)
-    with torch.no_grad():
-        h1 = torch.sigmoid(ref.encoder[0](x.double()))
+    net.fine_tune(x, y, 1, 0.5, 0.01, frozen=frozen)
+    h = x.double()
+    with torch.set_grad_enabled(not frozen):
+        h = torch.sigmoid(ref.encoder[0](h))
     w = torch.where(y > 0.5, 30 / (2 * 6), 30 / (2 * 24)).double()
-    out = torch.sigmoid(ref.head(torch.sigmoid(ref.encoder[2](h1)))).squeeze(-1)
+    out = torch.sigmoid(ref.head(torch.sigmoid(ref.encoder[2](h)))).squeeze(-1)
     loss = 0.5 * (w * (out - y.double()) ** 2).sum() / 30
-    params = {"encoder.2.weight": ref.encoder[2].weight, "encoder.2.bias": ref.encoder[2].bias,
-              "head.weight": ref.head.weight, "head.bias": ref.head.bias}
-    grads = dict(zip(params, torch.autograd.grad(loss, list(params.values()))))
+    learning = ["encoder.2.weight", "encoder.2.bias", "head.weight", "head.bias"]
+    if not frozen:
+        learning = ["encoder.0.weight", "encoder.0.bias", *learning]
+    params = dict(ref.named_parameters())
+    grads = dict(zip(learning, torch.autograd.grad(loss, [params[n] for n in learning])))
     got = net.state_dict()
-    for name, p in params.items():
+    for name in learning:
+        p = params[name].detach()
         decay = 0.01 if name.endswith("weight") else 0.0
-        expected = p.detach() - 0.5 * (grads[name] + decay * p.detach())
+        expected = p - 0.5 * (grads[name] + decay * p)
         assert torch.allclose(got[name].double(), expected, atol=1e-6, rtol=1e-5), name
-        assert not torch.allclose(got[name].double(), p.detach(), atol=1e-7), name  # it moved
+        assert not torch.allclose(got[name].double(), p, atol=1e-7), name  # it moved
+    if frozen:
+        assert torch.equal(got["encoder.0.weight"], _network().encoder[0].weight)
 
 
-def test_frozen_zero_is_the_whole_network_and_bounds_are_checked():
+def test_bounds_are_checked():
     x, y = _data()
-    a, b = _network(), _network()
-    assert a.fine_tune(x, y, 3, 1.0, 2e-3) == b.fine_tune(x, y, 3, 1.0, 2e-3, frozen=0)
-    assert all(torch.equal(p, q) for p, q in zip(a.state_dict().values(), b.state_dict().values()))
-    assert not torch.equal(a.encoder[0].weight, _network().encoder[0].weight)  # all layers learned
     with pytest.raises(ValueError, match="frozen"):
-        a.fine_tune(x, y, 1, 1.0, 2e-3, frozen=2)  # the code layer always learns
+        _network().fine_tune(x, y, 1, 1.0, 2e-3, frozen=2)  # the code layer always learns
     with pytest.raises(ConfigError, match="online_frozen_layers"):
         CAFConfig().replace(autoencoder__online_frozen_layers=2)
 

@@ -121,8 +121,9 @@ class EncoderClassifier(nn.Module):
         is computed once instead of once per iteration (caf-plus's online fine-tuning,
         ``autoencoder.online_frozen_layers``).
         """
-        if not 0 <= frozen < len(self.linears()) - 1:
-            raise ValueError(f"frozen must be in [0, {len(self.linears()) - 2}] encoder layers, got {frozen}")
+        most = len(self.linears()) - 2  # the code layer (and the sigmoid unit) always learn
+        if not 0 <= frozen <= most:
+            raise ValueError(f"frozen must be in [0, {most}] encoder layers, got {frozen}")
         self._bfloat16 = None  # the weights change: confidence() rounds them again
         low = precision == "bfloat16"
         split = 2 * frozen  # each encoder layer is a Linear and its Sigmoid
@@ -130,8 +131,8 @@ class EncoderClassifier(nn.Module):
         if frozen:
             with torch.no_grad(), torch.autocast("cpu", dtype=torch.bfloat16, enabled=low):
                 x = fixed(x)
-        named = [(f"encoder.{n}", p) for n, p in trained.named_parameters()]
-        opt = weight_decay_sgd(named + [(f"head.{n}", p) for n, p in self.head.named_parameters()],
+        # weight decay goes by the parameter's name ending (weight / bias), so local names do
+        opt = weight_decay_sgd([*trained.named_parameters(), *self.head.named_parameters()],
                                learning_rate, weight_decay)
         y = y.to(x.dtype)
         if balanced:
