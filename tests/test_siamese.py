@@ -433,16 +433,16 @@ def test_the_siamese_own_track_is_nanotrack_itself():
 
 def test_local_first_leaves_the_boxes_of_a_target_never_lost():
     """The own track only acts while the target is lost: on the clip (never lost) the boxes are
-    caftrack 0.3's preset's (without it; at today's particle count), and the random draws keep
-    their order."""
+    caftrack 0.3's preset's (without it; at 0.5's particle count) and 0.5's (with it; 0.6's two
+    speed settings change the boxes), and the random draws keep their order."""
     from caftrack.io.frames import open_source
 
     src = open_source(CLIP)
     box = tuple(float(v) for v in src.init_box)
     frames = [f for f, _ in zip(src, range(25))]
     a = _track(f"caf-plus-0.3[particles.num_particles={CAFConfig.plus().particles.num_particles}]", frames, box)
-    b = _track("caf-plus", frames, box)
-    assert make_tracker("caf-plus").config.recovery.local_first
+    b = _track("caf-plus-0.5", frames, box)
+    assert make_tracker("caf-plus-0.5").config.recovery.local_first
     assert not make_tracker("caf-plus-0.3").config.recovery.local_first
     assert not any(r.info.get("lost", False) for r in b)
     assert [r.box for r in a] == [r.box for r in b]

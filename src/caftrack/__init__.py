@@ -9,12 +9,16 @@ Quick start::
     result = tracker.update(next_frame)    # TrackResult(box, confidence, info)
 """
 
-from .foundation.boxes import Box
-from .foundation.errors import CaftrackError
-from .foundation.interface import Tracker, TrackResult
-from .tracking.config import CAFConfig
+from .foundation.openmp_spin import shorten_openmp_spin
 
-__version__ = "0.5.0"
+shorten_openmp_spin()  # before anything imports torch: speed only (foundation/openmp_spin.py)
+
+from .foundation.boxes import Box  # noqa: E402
+from .foundation.errors import CaftrackError  # noqa: E402
+from .foundation.interface import Tracker, TrackResult  # noqa: E402
+from .tracking.config import CAFConfig  # noqa: E402
+
+__version__ = "0.6.0"
 
 __all__ = ["Box", "CAFConfig", "CAFTracker", "CaftrackError", "Tracker", "TrackResult", "__version__"]
 

@@ -140,6 +140,7 @@ class ColorClassifier(Classifier):
         return torch.from_numpy(self.model.read(probability, window, states_to_boxes(states).numpy())).float()
 
     def learn(self, view, estimate, step):
-        window = self.windows.at(estimate)
+        # window.learn_from_look: the window scored in (around the prediction), the estimate's box in it
+        window = self.windows.at(view.prediction if self.config.window.learn_from_look else estimate)
         self.model.learn(view.cut(window), window, state_to_box(estimate), self.config.color.learning_rate)
         return False

@@ -63,6 +63,7 @@ class CorrelationFilter:
         self.hann = np.outer(np.hanning(self.shape[0] + 2)[1:-1], np.hanning(self.shape[1] + 2)[1:-1])
         self.a: np.ndarray | None = None
         self.b: np.ndarray | None = None
+        self._last_zf: np.ndarray | None = None  # the last response's spectrum (learn_last_look)
         #: what :meth:`read` divides the response by (the first detection's peak, then running)
         self.peak_reference = ReferencePeak()
 
@@ -72,7 +73,24 @@ class CorrelationFilter:
 
     def learn(self, patch: np.ndarray, rate: float = 1.0) -> None:
         """Learn (``rate`` 1: from scratch) or blend in the window ``patch`` centred on the target."""
-        xf = self._spectrum(patch)
+        self.learn_spectrum(self._spectrum(patch), rate)
+
+    def learn_last_look(self, shift: tuple[float, float], rate: float) -> None:
+        """Learn from the spectrum of the last :meth:`response`'s window, its content moved by
+        ``-shift`` (template pixels, x and y: the target's offset from that window's centre) so
+        that the target sits at zero displacement: ECO's training sample (Danelljan et al. CVPR
+        2017), a phase ramp in the Fourier domain instead of a second window and fHOG."""
+        if self._last_zf is None:
+            raise RuntimeError("response() before learn_last_look()")
+        hc, wc = self.shape
+        fy = np.fft.fftfreq(hc)[:, None]
+        fx = np.fft.rfftfreq(wc)[None, :]
+        dx, dy = shift[0] / self.cell, shift[1] / self.cell
+        ramp = np.exp(2j * np.pi * (fy * dy + fx * dx))
+        self.learn_spectrum(self._last_zf * ramp[..., None], rate)
+
+    def learn_spectrum(self, xf: np.ndarray, rate: float) -> None:
+        """Blend in (``rate`` 1: learn from scratch) the windowed feature spectrum ``xf``."""
         a = self.yf[..., None] * np.conj(xf)
         b = (xf * np.conj(xf)).real.sum(-1)
         self.a = blend(self.a, a, rate)
@@ -82,7 +100,7 @@ class CorrelationFilter:
         """``(Hc, Wc)`` response to ``patch``, shifted so that zero displacement is at (Hc//2, Wc//2)."""
         if self.a is None or self.b is None:
             raise RuntimeError("learn() before response()")
-        zf = self._spectrum(patch)
+        zf = self._last_zf = self._spectrum(patch)
         rf = (self.a * zf).sum(-1) / (self.b + self.lam)
         r = np.fft.irfft2(rf, s=self.shape)
         return np.fft.fftshift(r)
@@ -157,7 +175,13 @@ class CorrelationFilterClassifier(Classifier):
         return torch.from_numpy(self.filter.read(self.response, self.window, states[:, :2].numpy())).float()
 
     def learn(self, view, estimate, step):
-        self.filter.learn(view.cut(self.windows.at(estimate)), self.config.dcf.learning_rate)
+        rate = self.config.dcf.learning_rate
+        if self.config.window.learn_from_look:  # the look's window, shifted to the estimate
+            uv = self.window.to_template(estimate[None, :2].numpy().astype(np.float64))[0]
+            tw, th = self.windows.template
+            self.filter.learn_last_look((uv[0] - (tw - 1) / 2, uv[1] - (th - 1) / 2), rate)
+        else:
+            self.filter.learn(view.cut(self.windows.at(estimate)), rate)
         self.filter.peak_reference.follow(self.peak_value)
         return False
 

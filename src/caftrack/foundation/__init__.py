@@ -6,4 +6,5 @@
 * :mod:`~caftrack.foundation.images`: the one image check and decoder, image suffixes and natural order;
 * :mod:`~caftrack.foundation.atomic`: atomic and streamed (``.partial``) file writes;
 * :mod:`~caftrack.foundation.interface`: the :class:`Tracker` interface every tracker implements.
+* :mod:`~caftrack.foundation.openmp_spin`: a shorter busy-wait for PyTorch's OpenMP threads (speed only).
 """

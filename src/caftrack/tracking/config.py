@@ -303,6 +303,13 @@ class AutoencoderConfig(Section):
     #: layers fixed online and updates only its top layers). 0 or 1: the code layer and the unit
     #: always learn.
     online_frozen_layers: int = setting(0, 0, 1)
+    #: caf-plus option: at most one online fine-tuning per ``tune_interval`` frames (the first
+    #: frame's counts); a frame below tau within ``tune_interval - 1`` frames of the last
+    #: fine-tuning adds its patch to the positives but does not fine-tune. 1 = the paper (every
+    #: frame below tau). The positives change by one patch of 10 per frame, so a fine-tuning on
+    #: the next frame trains on nine of the same ten; MDNet (Nam & Han, CVPR 2016) likewise
+    #: spaces its updates out.
+    tune_interval: int = setting(1, 1, 1000)
     #: Gap: negatives are shifted by N(0, (size/spread)^2) and rejected while inside
     #: ``min_shift`` of the box, as in DLT's sampleNeg (width 8, a quarter of the box).
     negative_spread: float = setting(8.0, 0.0, 1000.0, lo_open=True)
@@ -342,6 +349,12 @@ class WindowConfig(Section):
     cell: int = setting(4, 1, 16)  # fHOG cell, pixels of the template
     #: template pixels (the window is resampled to this area); DSST / Staple's fixed area
     template_area: int = setting(96 * 96, 16, 512 * 512)
+    #: caf-plus option: the correlation filter and the colour model learn from the window they
+    #: looked in (around the prediction) instead of cutting a second one around the estimate:
+    #: the filter's training sample is the look's windowed feature spectrum shifted by the
+    #: estimate's displacement (ECO's sample, Danelljan et al. CVPR 2017), the histograms take the
+    #: estimate's box inside the look's window. Speed: one window cut and one fHOG + FFT less per frame.
+    learn_from_look: bool = setting(False)
 
     def check(self) -> None:
         if self.template_area < 16 * self.cell**2:
@@ -673,9 +686,9 @@ PLUS_03: dict[str, Any] = {
     "autoencoder.tune_precision": "bfloat16",
 }
 
-#: the caf-plus preset: CAFConfig.plus() = CAFConfig().replace(**PLUS): 0.3's and round 6 of
+#: caftrack 0.5's caf-plus (registry name ``caf-plus-0.5``): 0.3's and rounds 6 and 7 of
 #: docs/caf-plus.md (chosen on the tuning split, both splits reported there)
-PLUS: dict[str, Any] = {
+PLUS_05: dict[str, Any] = {
     **PLUS_03,
     # while the target is lost the prediction moves to NanoTrack's own track (the Siamese network
     # run beside the fusion from the first frame), unless a whole-frame find scores twice its
@@ -688,6 +701,19 @@ PLUS: dict[str, Any] = {
     # seeds. Tuning split 0.666 / 0.920 against 0.665 / 0.921, validation 0.662 / 0.931 against
     # 0.661 / 0.933; 200 tied on the tuning split and lost 0.009 AUC on the validation split
     "particles.num_particles": 300,
+}
+
+#: the caf-plus preset: CAFConfig.plus() = CAFConfig().replace(**PLUS): 0.5's and round 8 of
+#: docs/caf-plus.md (two speed settings, each tied with 0.5 on both splits, and together)
+PLUS: dict[str, Any] = {
+    **PLUS_05,
+    # at most one fine-tuning of the auto-encoders every other frame: a frame below tau right
+    # after a fine-tuning would train on nine of the same ten positives (1.6 ms a frame less over
+    # the speed sequences' frames, 40% fewer fine-tunings on Soccer)
+    "autoencoder.tune_interval": 2,
+    # the correlation filter and the colour model learn from the window they looked in (ECO's
+    # shifted sample): one window cut and one fHOG + FFT less per frame (2.2 ms on Car4)
+    "window.learn_from_look": True,
 }
 
 #: caftrack 0.1's caf-plus (registry name ``caf-plus-0.1``): M = 4 without the Siamese classifier,

@@ -216,6 +216,7 @@ class AutoencoderClassifier(Classifier):
         self._fine_tune(positives, negatives, s.init_iterations, s.init_learning_rate)
         first = view.memo("autoencoder.first_patch", lambda: warp_patches(_gray(view), state[None])[0])
         self.pool = SamplePool(first, s.num_positives, long_term=positives if s.keep_first_positives else None)
+        self._last_tune = view.number  # the first frame's fine-tuning (autoencoder.tune_interval)
 
     def score(self, view, states):
         assert self.net is not None
@@ -223,7 +224,8 @@ class AutoencoderClassifier(Classifier):
         return self.net.confidence(feats, self.settings.precision)
 
     def learn(self, view, estimate, step: LearnStep) -> bool:
-        """III.C: the estimate's patch joins the positives; below tau, fine-tune on them and new negatives."""
+        """III.C: the estimate's patch joins the positives; below tau, fine-tune on them and new
+        negatives (at most once per ``autoencoder.tune_interval`` frames; 1 = every such frame)."""
         assert self.pool is not None
         s = self.settings
         if step.best is not None:
@@ -231,8 +233,9 @@ class AutoencoderClassifier(Classifier):
         else:
             patch = view.memo("autoencoder.estimate_patch", lambda: warp_patches(_gray(view), estimate[None])[0])
         self.pool.add(patch.clone())  # a copy: a view would keep all N patches alive
-        if not step.fine_tune:
+        if not step.fine_tune or view.number - self._last_tune < s.tune_interval:
             return False
+        self._last_tune = view.number
         negatives = _negatives(view, estimate, s.num_negatives, self.generator, s)
         self._fine_tune(self.pool.positives(), negatives, s.iterations, s.learning_rate, s.online_frozen_layers)
         return True
