@@ -76,7 +76,8 @@ def test_plus_preset_values_and_names():
                        "particles.num_particles": 300})  # round 7 (0.5)
     assert PLUS_05 == documented
     assert make_tracker("caf-plus-0.5").name == "caf-plus-0.5"
-    assert make_tracker("caf-plus-0.5").config == cfg.replace(autoencoder__tune_interval=1, window__learn_from_look=False)
+    assert make_tracker("caf-plus-0.5").config == cfg.replace(autoencoder__tune_interval=1,
+                                                              window__learn_from_look=False)
     documented.update({"autoencoder.tune_interval": 2, "window.learn_from_look": True})  # round 8 (0.6)
     assert PLUS == documented
     assert {k: cfg.value(k) for k in documented} == documented
