@@ -11,6 +11,9 @@ The filter is the multi-channel linear ridge regression of MOSSE / DSST (Bolme e
   then updated as running averages with rate ``eta`` (``A <- (1 - eta) A + eta A_new``);
 * response to new features ``z``: ``r = real(IFFT(sum_c A_c Z_c / (B + lambda)))``, whose peak
   is the target's displacement (one value per cell).
+* with ``window.learn_from_look`` (caf-plus 0.6) the frame's training sample is not cut again
+  around the estimate: it is the response's own spectrum ``Z``, moved to the estimate by a phase
+  ramp (:meth:`CorrelationFilter.learn_last_look`, ECO's sample).
 
 :meth:`CorrelationFilter.read` turns the response into one confidence per particle: the
 response, interpolated (bicubic) at the particle's centre and divided by a running reference
