@@ -303,7 +303,7 @@ class AutoencoderConfig(Section):
     #: layers fixed online and updates only its top layers). 0 or 1: the code layer and the unit
     #: always learn.
     online_frozen_layers: int = setting(0, 0, 1)
-    #: caf-plus option: at most one online fine-tuning per ``tune_interval`` frames (the first
+    #: caf-plus (2 since 0.6, lever 10): at most one online fine-tuning per ``tune_interval`` frames (the first
     #: frame's counts); a frame below tau within ``tune_interval - 1`` frames of the last
     #: fine-tuning adds its patch to the positives but does not fine-tune. 1 = the paper (every
     #: frame below tau). The positives change by one patch of 10 per frame, so a fine-tuning on
@@ -349,7 +349,7 @@ class WindowConfig(Section):
     cell: int = setting(4, 1, 16)  # fHOG cell, pixels of the template
     #: template pixels (the window is resampled to this area); DSST / Staple's fixed area
     template_area: int = setting(96 * 96, 16, 512 * 512)
-    #: caf-plus option: the correlation filter and the colour model learn from the window they
+    #: caf-plus (on since 0.6, lever 11): the correlation filter and the colour model learn from the window they
     #: looked in (around the prediction) instead of cutting a second one around the estimate:
     #: the filter's training sample is the look's windowed feature spectrum shifted by the
     #: estimate's displacement (ECO's sample, Danelljan et al. CVPR 2017), the histograms take the
