@@ -3,19 +3,19 @@
 PyTorch's Linux CPU build runs its parallel operators on GNU OpenMP (libgomp). After each
 parallel region libgomp's worker threads spin (busy-wait) for ``GOMP_SPINCOUNT`` iterations before
 they sleep: 300,000 when neither ``GOMP_SPINCOUNT`` nor ``OMP_WAIT_POLICY`` is set (the libgomp
-manual, "GOMP_SPINCOUNT"), milliseconds on this project's 2-core VM. caf-plus alternates PyTorch's
+manual, "GOMP_SPINCOUNT"; how long that takes depends on the CPU). caf-plus alternates PyTorch's
 work (the encoders on the particles, the fine-tunings) with work on other threads (NanoTrack's two
 searches run on onnxruntime in two Python threads at once) and with NumPy and OpenCV work, and the
 spinning worker holds the core those need: in an isolated timing two searches after one matrix
 product took 7.8 ms against 1.6 + 4.0 ms apart (``benchmarks/speed.py``'s header says whether this
 setting is in force; docs/caf-plus.md "Speed" has the tracker's numbers with and without it).
 
-:func:`shorten_openmp_spin` sets ``GOMP_SPINCOUNT`` to :data:`SPIN_COUNT` (20,000 spins, a fraction
-of a millisecond: enough to bridge the Python between the operators of one stage, not the
-stages that run elsewhere). libgomp reads its environment once, when it is loaded, i.e. at
-``import torch``; importing caftrack does not import torch, and ``caftrack/__init__.py`` calls this
-first. It changes no result (the same threads split the same work), only how long idle threads
-spin. It does nothing, and says so (``False``):
+:func:`shorten_openmp_spin` sets ``GOMP_SPINCOUNT`` to :data:`SPIN_COUNT` (20,000 spins, a fifteenth
+of the default: enough to bridge the Python between the operators of one stage, not the
+stages that run elsewhere; 2,000 measured no better, docs/caf-plus.md "Speed"). libgomp reads its
+environment once, when it is loaded, i.e. at ``import torch``; importing caftrack does not import
+torch, and ``caftrack/__init__.py`` calls this first. It changes no result (the same threads split
+the same work), only how long idle threads spin. It does nothing, and says so (``False``):
 
 * when PyTorch is already imported (too late: libgomp has read its environment);
 * when the user chose already: ``GOMP_SPINCOUNT`` or ``OMP_WAIT_POLICY`` in the environment;
