@@ -67,6 +67,8 @@ class CorrelationFilter:
         self.a: np.ndarray | None = None
         self.b: np.ndarray | None = None
         self._last_zf: np.ndarray | None = None  # the last response's spectrum (learn_last_look)
+        # the rfft2 grid's frequencies (cycles per cell) down and across, for learn_last_look's ramp
+        self._freq = (np.fft.fftfreq(self.shape[0])[:, None], np.fft.rfftfreq(self.shape[1])[None, :])
         #: what :meth:`read` divides the response by (the first detection's peak, then running)
         self.peak_reference = ReferencePeak()
 
@@ -85,9 +87,7 @@ class CorrelationFilter:
         2017), a phase ramp in the Fourier domain instead of a second window and fHOG."""
         if self._last_zf is None:
             raise RuntimeError("response() before learn_last_look()")
-        hc, wc = self.shape
-        fy = np.fft.fftfreq(hc)[:, None]
-        fx = np.fft.rfftfreq(wc)[None, :]
+        fy, fx = self._freq
         dx, dy = shift[0] / self.cell, shift[1] / self.cell
         ramp = np.exp(2j * np.pi * (fy * dy + fx * dx))
         self.learn_spectrum(self._last_zf * ramp[..., None], rate)

@@ -708,11 +708,12 @@ PLUS_05: dict[str, Any] = {
 PLUS: dict[str, Any] = {
     **PLUS_05,
     # at most one fine-tuning of the auto-encoders every other frame: a frame below tau right
-    # after a fine-tuning would train on nine of the same ten positives (1.6 ms a frame less over
-    # the speed sequences' frames, 40% fewer fine-tunings on Soccer)
+    # after a fine-tuning would train on nine of the same ten positives (seed 0 over the 23
+    # sequences, with the next setting: 966 fine-tunings instead of 1,525; Soccer 26% of its frames, not 40%)
     "autoencoder.tune_interval": 2,
     # the correlation filter and the colour model learn from the window they looked in (ECO's
-    # shifted sample): one window cut and one fHOG + FFT less per frame (2.2 ms on Car4)
+    # shifted sample): one window cut and one fHOG + FFT less per frame (the filter's learning
+    # 2.6 -> 0.3 ms a frame on Car4's first 300 frames, seed 0)
     "window.learn_from_look": True,
 }
 
