@@ -52,6 +52,9 @@ from ..foundation.seeds import check_seed
 Precision = Literal["float32", "bfloat16"]
 #: the precisions of the classifiers' matrix products (and of training, ``TrainConfig.precision``)
 PRECISIONS: tuple[str, ...] = ("float32", "bfloat16")
+#: how the auto-encoders' fine-tuning steps (``autoencoder.tune_solver``): every layer through
+#: autograd, or the first trained layer through the samples' Gram matrix
+TUNE_SOLVERS: tuple[str, ...] = ("autograd", "gram")
 #: fusion rules: Eq. (1)-(5) (the paper), equal weights 1/M, or the weights given in ``fusion.weights``
 FUSION_RULES: tuple[str, ...] = ("adaptive", "average", "fixed")
 
@@ -288,6 +291,12 @@ class AutoencoderConfig(Section):
     #: "bfloat16" (torch.autocast; float32 weights, gradients and loss, as ``caftrack train
     #: --precision bfloat16``). docs/caf-plus.md "Speed" has its accuracy.
     tune_precision: str = setting("float32", choices=PRECISIONS)
+    #: how the fine-tuning's gradient descent is computed: "autograd" (every layer's step through
+    #: autograd, the paper's loop as caftrack always ran it) or "gram" (the first layer that learns
+    #: steps through the samples' Gram matrix: the same descent in exact arithmetic with two large
+    #: products instead of two per iteration, :mod:`caftrack.classifiers.autoencoder.gram_descent`;
+    #: caf-plus since 0.7, a speed setting)
+    tune_solver: str = setting("autograd", choices=TUNE_SOLVERS)
     # --- online update (III.C, IV.A) ---
     num_positives: int = setting(10, 1, 1000)  # IV.A positive samples for fine-tuning
     num_negatives: int = setting(100, 1, 10_000)  # IV.A negative samples for fine-tuning

@@ -26,10 +26,12 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
+from ...tracking.config import TUNE_SOLVERS
 from ...tracking.warping import box_to_state, warp_patches
 from ..base import Classifier, FrameView, LearnStep
 from .channels import Channel
 from .features import channel_features, to_gray
+from .gram_descent import gram_descent
 from .network import LAYERS, DeepAutoEncoder
 from .samples import SamplePool, first_frame_positive_states, negative_states
 from .sgd import weight_decay_sgd
@@ -109,7 +111,7 @@ class EncoderClassifier(nn.Module):
 
     def fine_tune(self, x: torch.Tensor, y: torch.Tensor, iterations: int, learning_rate: float,
                   weight_decay: float, balanced: bool = True, precision: str = "float32",
-                  frozen: int = 0) -> float:
+                  frozen: int = 0, solver: str = "autograd") -> float:
         """Full-batch gradient descent for ``iterations`` steps; returns the final loss.
 
         ``balanced`` (gap, docs/deviations.md): each class gets half of the loss, so that 10
@@ -119,8 +121,12 @@ class EncoderClassifier(nn.Module):
         (weights, gradients and the update stay float32). ``frozen``: the encoder's first
         ``frozen`` layers keep their weights (no gradient, no weight decay); their output on ``x``
         is computed once instead of once per iteration (caf-plus's online fine-tuning,
-        ``autoencoder.online_frozen_layers``).
+        ``autoencoder.online_frozen_layers``). ``solver="gram"``: the first trained layer steps
+        through the samples' Gram matrix (:mod:`~caftrack.classifiers.autoencoder.gram_descent`:
+        the same descent, fewer products; ``autoencoder.tune_solver``).
         """
+        if solver not in TUNE_SOLVERS:
+            raise ValueError(f"solver must be one of {', '.join(TUNE_SOLVERS)}, got {solver!r}")
         most = len(self.linears()) - 2  # the code layer (and the sigmoid unit) always learn
         if not 0 <= frozen <= most:
             raise ValueError(f"frozen must be in [0, {most}] encoder layers, got {frozen}")
@@ -131,24 +137,34 @@ class EncoderClassifier(nn.Module):
         if frozen:
             with torch.no_grad(), torch.autocast("cpu", dtype=torch.bfloat16, enabled=low):
                 x = fixed(x)
-        # weight decay goes by the parameter's name ending (weight / bias), so local names do
-        opt = weight_decay_sgd([*trained.named_parameters(), *self.head.named_parameters()],
-                               learning_rate, weight_decay)
-        y = y.to(x.dtype)
+        y = y.to(torch.float32 if solver == "gram" else x.dtype)
         if balanced:
             n_pos = float(y.sum())
             n_neg = float(len(y)) - n_pos
             w = torch.where(y > 0.5, len(y) / (2 * max(n_pos, 1.0)), len(y) / (2 * max(n_neg, 1.0)))
         else:
             w = torch.ones_like(y)
+
+        def loss_of(code: torch.Tensor) -> torch.Tensor:
+            # the sigmoid unit and the loss in float32: bfloat16 rounds a confidence near 1 by 0.004
+            return 0.5 * (w * (self.output(code.float()) - y).pow(2)).sum() / x.shape[0]
+
+        if solver == "gram":
+            first = trained[0]
+            assert isinstance(first, nn.Linear)
+            loss = gram_descent(first, trained[1:], list(self.head.named_parameters()), x, loss_of, iterations,
+                                learning_rate, weight_decay, low)
+            return float(loss)
+        # weight decay goes by the parameter's name ending (weight / bias), so local names do
+        opt = weight_decay_sgd([*trained.named_parameters(), *self.head.named_parameters()],
+                               learning_rate, weight_decay, fused=True)
         loss = torch.zeros(())
         with torch.enable_grad():
             for _ in range(iterations):
                 opt.zero_grad(set_to_none=True)
                 with torch.autocast("cpu", dtype=torch.bfloat16, enabled=low):
                     code = trained(x)
-                # the sigmoid unit and the loss in float32: bfloat16 rounds a confidence near 1 by 0.004
-                loss = 0.5 * (w * (self.output(code.float()) - y).pow(2)).sum() / x.shape[0]
+                loss = loss_of(code)
                 loss.backward()
                 opt.step()
         return float(loss.detach())
@@ -202,8 +218,9 @@ class AutoencoderClassifier(Classifier):
         assert self.net is not None
         patches = torch.cat([positives, negatives])
         labels = torch.cat([torch.ones(len(positives)), torch.zeros(len(negatives))])
-        self.net.fine_tune(channel_features(patches, self.channel), labels, iterations, lr, self.settings.weight_decay,
-                           precision=self.settings.tune_precision, frozen=frozen)
+        s = self.settings
+        self.net.fine_tune(channel_features(patches, self.channel), labels, iterations, lr, s.weight_decay,
+                           precision=s.tune_precision, frozen=frozen, solver=s.tune_solver)
 
     def start(self, view, box):
         """III.B: the offline-trained encoder, fine-tuned on the first frame's samples."""
