@@ -137,7 +137,7 @@ class EncoderClassifier(nn.Module):
         if frozen:
             with torch.no_grad(), torch.autocast("cpu", dtype=torch.bfloat16, enabled=low):
                 x = fixed(x)
-        y = y.to(torch.float32 if solver == "gram" else x.dtype)
+        y = y.to(self.head.weight.dtype if solver == "gram" else x.dtype)
         if balanced:
             n_pos = float(y.sum())
             n_neg = float(len(y)) - n_pos
@@ -147,7 +147,7 @@ class EncoderClassifier(nn.Module):
 
         def loss_of(code: torch.Tensor) -> torch.Tensor:
             # the sigmoid unit and the loss in float32: bfloat16 rounds a confidence near 1 by 0.004
-            return 0.5 * (w * (self.output(code.float()) - y).pow(2)).sum() / x.shape[0]
+            return 0.5 * (w * (self.output(code.to(self.head.weight.dtype)) - y).pow(2)).sum() / x.shape[0]
 
         if solver == "gram":
             first = trained[0]

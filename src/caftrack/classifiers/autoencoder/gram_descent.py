@@ -49,7 +49,7 @@ def gram_descent(first: nn.Linear, rest: nn.Module, head_params: list[tuple[str,
     ``torch.autocast``) in bfloat16; the Gram matrix, the recursion and the weights stay float32.
     Returns the last iteration's loss (before its step), as the autograd loop does.
     """
-    x = x.float()
+    x = x.to(first.weight.dtype)  # the network's float type (float32; float64 in tests)
     keep = 1.0 - learning_rate * weight_decay
     with torch.no_grad():
         w0 = first.weight.detach()
