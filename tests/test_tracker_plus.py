@@ -18,7 +18,7 @@ from caftrack import CAFConfig, CAFTracker
 from caftrack.bench.datasets import load_folder_sequence, load_otb_sequence
 from caftrack.foundation.boxes import iou_many
 from caftrack.registry import make_tracker
-from caftrack.tracking.config import FUSION_MODES, PLUS, PLUS_01, PLUS_02, PLUS_03, PLUS_05
+from caftrack.tracking.config import FUSION_MODES, PLUS, PLUS_01, PLUS_02, PLUS_03, PLUS_05, PLUS_06
 
 ROOT = Path(__file__).resolve().parents[1]
 CLIP = ROOT / "data" / "clips" / "CarDark-100"
@@ -77,8 +77,13 @@ def test_plus_preset_values_and_names():
     assert PLUS_05 == documented
     assert make_tracker("caf-plus-0.5").name == "caf-plus-0.5"
     assert make_tracker("caf-plus-0.5").config == cfg.replace(autoencoder__tune_interval=1,
-                                                              window__learn_from_look=False)
+                                                              window__learn_from_look=False,
+                                                              autoencoder__tune_solver="autograd")
     documented.update({"autoencoder.tune_interval": 2, "window.learn_from_look": True})  # round 8 (0.6)
+    assert PLUS_06 == documented
+    assert make_tracker("caf-plus-0.6").name == "caf-plus-0.6"
+    assert make_tracker("caf-plus-0.6").config == cfg.replace(autoencoder__tune_solver="autograd")
+    documented.update({"autoencoder.tune_solver": "gram"})  # round 9 (0.7)
     assert PLUS == documented
     assert {k: cfg.value(k) for k in documented} == documented
     assert CAFTracker(cfg).name == "caf-plus" and CAFTracker().name == "caf"

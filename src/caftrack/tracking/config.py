@@ -719,9 +719,9 @@ PLUS_05: dict[str, Any] = {
     "particles.num_particles": 300,
 }
 
-#: the caf-plus preset: CAFConfig.plus() = CAFConfig().replace(**PLUS): 0.5's and round 8 of
-#: docs/caf-plus.md (two speed settings, each tied with 0.5 on both splits, and together)
-PLUS: dict[str, Any] = {
+#: caftrack 0.6's caf-plus (registry name ``caf-plus-0.6``): 0.5's and round 8 of docs/caf-plus.md
+#: (two speed settings, each tied with 0.5 on both splits, and together)
+PLUS_06: dict[str, Any] = {
     **PLUS_05,
     # at most one fine-tuning of the auto-encoders every other frame: a frame below tau right
     # after a fine-tuning would train on nine of the same ten positives (seed 0 over the 23
@@ -731,6 +731,16 @@ PLUS: dict[str, Any] = {
     # shifted sample): one window cut and one fHOG + FFT less per frame (the filter's learning
     # 2.6 -> 0.3 ms a frame on Car4's first 300 frames, seed 0)
     "window.learn_from_look": True,
+}
+
+#: the caf-plus preset: CAFConfig.plus() = CAFConfig().replace(**PLUS): 0.6's and round 9 of
+#: docs/caf-plus.md (a speed setting, tied with 0.6 on both splits)
+PLUS: dict[str, Any] = {
+    **PLUS_06,
+    # the fine-tuning's first trained layer steps through the samples' Gram matrix: the same
+    # gradient descent in exact arithmetic, two large products instead of two per iteration
+    # (one network's fine-tuning 10.5 -> 7.1 ms, median of 15 alternating rounds, 2 threads)
+    "autoencoder.tune_solver": "gram",
 }
 
 #: caftrack 0.1's caf-plus (registry name ``caf-plus-0.1``): M = 4 without the Siamese classifier,
