@@ -431,10 +431,11 @@ def test_the_siamese_own_track_is_nanotrack_itself():
     assert apart > 0.5  # the fusion's box is not the track's: the track is kept apart
 
 
-def test_the_fusion_reads_the_own_search_when_the_two_crops_are_near():
-    """``siamese.share_cells``: on the clip the own track is still NanoTrack's (the replica's) to the
-    bit, the fusion reads its search on most frames (fewer searches than two a frame) and its boxes
-    stay on those of the run that cuts two crops (IoU above 0.9), without being the same."""
+def test_the_own_step_reads_the_fusions_search_when_the_two_crops_are_near():
+    """``siamese.share_cells``: on the clip (never lost) the fusion's boxes are those of the run that
+    cuts two crops a frame, with fewer searches (the fusion's is read by NanoTrack's own step on most
+    frames); the own track, decoded from the fusion's crop for its own size, stays within a few
+    pixels of NanoTrack's (the replica's) track without being it."""
     from caftrack.baselines.nanotrack import NanoTrackReplica
     from caftrack.classifiers.nanotrack import NanoTrackNet
     from caftrack.io.frames import open_source
@@ -449,15 +450,15 @@ def test_the_fusion_reads_the_own_search_when_the_two_crops_are_near():
         calls["n"] += 1
         return search(self, *args, **kwargs)
 
-    runs, counts = [], []
+    runs, counts, drift = [], [], []
     for cells in (0.0, 0.5):
-        tracker = make_tracker(f"caf-plus-0.5[siamese.share_cells={cells}]", seed=0, threads=1)
+        tracker = make_tracker(f"caf-plus[siamese.share_cells={cells}]", seed=0, threads=1)
         replica = NanoTrackReplica()
         tracker.init(frames[0], box)
         replica.init(frames[0], box)
         siamese = tracker._classifiers[tracker.classifier_names.index("siamese")]
         calls["n"] = 0
-        results = []
+        results, apart = [], 0.0
         for f in frames[1:]:
             NanoTrackNet.search = counted
             try:
@@ -465,12 +466,15 @@ def test_the_fusion_reads_the_own_search_when_the_two_crops_are_near():
             finally:
                 NanoTrackNet.search = search
             replica.update(f)
-            assert siamese.track == replica.state
-        runs.append(np.array([r.box for r in results]))
+            apart = max(apart, *(abs(a - b) for a, b in zip(siamese.track.center + siamese.track.size,
+                                                             replica.state.center + replica.state.size)))
+        assert not any(r.info["lost"] for r in results)
+        runs.append([r.box for r in results])
         counts.append(calls["n"])
+        drift.append(apart)
+    assert runs[0] == runs[1]
     assert counts[0] == 2 * (len(frames) - 1) and counts[1] < 0.75 * counts[0], counts
-    assert iou_many(runs[0], runs[1]).min() > 0.9
-    assert not np.array_equal(runs[0], runs[1])
+    assert drift[0] == 0.0 and 0.0 < drift[1] < 3.0, drift  # the car is 29 x 23
 
 
 def test_local_first_leaves_the_boxes_of_a_target_never_lost():

@@ -120,39 +120,34 @@ class SiameseClassifier(Classifier):
         _, _, w, h = state_to_box(view.prediction)
         center = (float(view.prediction[0]), float(view.prediction[1]))
         pending = None
-        if self.config.recovery.local_first and self._shares(view, center, (w, h)):
-            # the fusion reads NanoTrack's own search (its crop is near this one), decoded for
-            # the prediction's size: one search this frame
-            self.out = self._step_track(view)[0].for_target((w, h))
-        else:
-            if self.config.recovery.local_first and not view.has("siamese.track"):
-                _bgr(view)  # computed here, not in two threads at once
-                # NanoTrack's own step and the fusion's search are independent: with onnxruntime
-                # (sessions release the GIL, thread-safe) they run on two threads at once
-                pending = _crop_pool(os.getpid()).submit(self._step_track, view) if self.net.thread_safe else None
-            self.out = self._search(view, center, (w, h))
-            if pending is not None:
-                pending.result()
-            elif self.config.recovery.local_first:
-                self._step_track(view)  # memoised: already stepped if recovery asked for its find
+        stepped = view.has("siamese.track")  # recovery asked for the own track's find already
+        share = self.config.recovery.local_first and not stepped and self._shares(center, (w, h))
+        if self.config.recovery.local_first and not stepped and not share:
+            _bgr(view)  # computed here, not in two threads at once
+            # NanoTrack's own step and the fusion's search are independent: with onnxruntime
+            # (sessions release the GIL, thread-safe) they run on two threads at once
+            pending = _crop_pool(os.getpid()).submit(self._step_track, view) if self.net.thread_safe else None
+        self.out = self._search(view, center, (w, h))
+        if share:  # NanoTrack's own step reads this search, decoded for its own size
+            out = self.out
+            view.memo("siamese.track", lambda: self.track.step_on(out))
+        elif pending is not None:
+            pending.result()
+        elif self.config.recovery.local_first:
+            self._step_track(view)  # memoised: already stepped if recovery asked for its find
         self.peak = float(self.out.margin.max())
         self.reference.first(self.peak)
         self.presence = self._confidence(self.peak)
         s = self.config.siamese
         return self._proposal(self.out.best(), s.seed_fraction, s.seed_std) if s.seed_fraction else None
 
-    def _shares(self, view: FrameView, center: tuple[float, float], size: tuple[float, float]) -> bool:
-        """``siamese.share_cells``: is NanoTrack's own crop on this frame (around its state before
-        the step) near enough to the fusion's (around ``center``, caftrack's convention, for a
-        target of ``size``) for the fusion to read it?"""
+    def _shares(self, center: tuple[float, float], size: tuple[float, float]) -> bool:
+        """``siamese.share_cells``: is NanoTrack's own state near enough to the fusion's search
+        (around ``center``, caftrack's convention, for a target of ``size``) for its step to read it?"""
         s = self.config.siamese
         if not s.share_cells:
             return False
-        if view.has("siamese.track"):  # already stepped (recovery asked first): where its crop was
-            g = self._step_track(view)[0].geometry
-            own_center, own_size = g.center, g.target_size
-        else:
-            own_center, own_size = self.track.center, self.track.size
+        own_center, own_size = self.track.center, self.track.size
         _, scale_z, side = search_scale(size[0], size[1])
         _, _, own_side = search_scale(*own_size)
         dx, dy = center[0] + HALF - own_center[0], center[1] + HALF - own_center[1]
