@@ -257,38 +257,6 @@ def test_decoded_boxes_are_the_corners_in_image_pixels(search_output):
     assert best.rect == tuple(int(v) for v in best.box)
 
 
-def test_a_search_decoded_for_another_target_size(clip, net_cv2):
-    """``SearchOutput.for_target``: for the size the crop was cut for it is the search itself (the
-    same penalty and score to the bit); for another size the maps and boxes stay and the penalty at
-    every cell is OpenCV's formula written out for that size, and ``best`` blends towards it."""
-    frames, box = clip
-    out = net_cv2.search(frames[1], (box[0] + box[2] / 2, box[1] + box[3] / 2), box[2:],
-                         net_cv2.template(frames[0], box))
-    same = out.for_target(out.geometry.target_size)
-    assert np.array_equal(same.penalty, out.penalty) and np.array_equal(same.pscore, out.pscore)
-    assert same.best() == out.best()
-    tw, th = 1.3 * box[2], 0.8 * box[3]
-    other = out.for_target((tw, th))
-    assert np.array_equal(other.prob, out.prob) and np.array_equal(other.boxes, out.boxes)
-    z = out.geometry.scale_z
-    bw = (out.corners[..., 2] - out.corners[..., 0]).astype(float)
-    bh = (out.corners[..., 3] - out.corners[..., 1]).astype(float)
-
-    def size(w, h):
-        pad = (w + h) / 2
-        return np.sqrt((w + pad) * (h + pad))
-
-    sc = size(bw, bh) / size(tw * z, th * z)
-    rc = (tw / th) / (bw / bh)
-    want = np.exp(-(np.maximum(rc, 1 / rc) * np.maximum(sc, 1 / sc) - 1) * net_cv2.params.penalty_k)
-    np.testing.assert_allclose(other.penalty, want, rtol=1e-5)
-    assert not np.allclose(other.penalty, out.penalty)
-    best = other.best()
-    i, j = best.index
-    lr = other.penalty[i, j] * other.prob[i, j] * net_cv2.params.size_lr
-    assert abs(best.size[0] - (bw[i, j] / z * lr + (1 - lr) * tw)) < 1e-3
-
-
 # --- the files -------------------------------------------------------------------------------
 
 def test_shipped_files_are_the_verified_ones():

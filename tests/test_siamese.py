@@ -431,52 +431,6 @@ def test_the_siamese_own_track_is_nanotrack_itself():
     assert apart > 0.5  # the fusion's box is not the track's: the track is kept apart
 
 
-def test_the_own_step_reads_the_fusions_search_when_the_two_crops_are_near():
-    """``siamese.share_cells``: on the clip (never lost) the fusion's boxes are those of the run that
-    cuts two crops a frame, with fewer searches (the fusion's is read by NanoTrack's own step on most
-    frames); the own track, decoded from the fusion's crop for its own size, stays within a few
-    pixels of NanoTrack's (the replica's) track without being it."""
-    from caftrack.baselines.nanotrack import NanoTrackReplica
-    from caftrack.classifiers.nanotrack import NanoTrackNet
-    from caftrack.io.frames import open_source
-
-    src = open_source(CLIP)
-    box = tuple(float(v) for v in src.init_box)
-    frames = [f for f, _ in zip(src, range(25))]
-    calls = {"n": 0}
-    search = NanoTrackNet.search
-
-    def counted(self, *args, **kwargs):
-        calls["n"] += 1
-        return search(self, *args, **kwargs)
-
-    runs, counts, drift = [], [], []
-    for cells in (0.0, 0.5):
-        tracker = make_tracker(f"caf-plus[siamese.share_cells={cells}]", seed=0, threads=1)
-        replica = NanoTrackReplica()
-        tracker.init(frames[0], box)
-        replica.init(frames[0], box)
-        siamese = tracker._classifiers[tracker.classifier_names.index("siamese")]
-        calls["n"] = 0
-        results, apart = [], 0.0
-        for f in frames[1:]:
-            NanoTrackNet.search = counted
-            try:
-                results.append(tracker.update(f))
-            finally:
-                NanoTrackNet.search = search
-            replica.update(f)
-            apart = max(apart, *(abs(a - b) for a, b in zip(siamese.track.center + siamese.track.size,
-                                                             replica.state.center + replica.state.size)))
-        assert not any(r.info["lost"] for r in results)
-        runs.append([r.box for r in results])
-        counts.append(calls["n"])
-        drift.append(apart)
-    assert runs[0] == runs[1]
-    assert counts[0] == 2 * (len(frames) - 1) and counts[1] < 0.75 * counts[0], counts
-    assert drift[0] == 0.0 and 0.0 < drift[1] < 3.0, drift  # the car is 29 x 23
-
-
 def test_local_first_leaves_the_boxes_of_a_target_never_lost():
     """The own track only acts while the target is lost: on the clip (never lost) the boxes are
     caftrack 0.3's preset's (without it; at 0.5's particle count) and 0.5's (with it; 0.6's two

@@ -79,10 +79,9 @@ This module imports nothing of caftrack's but :mod:`caftrack.foundation.errors`.
 
 from __future__ import annotations
 
-import functools
 import hashlib
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from functools import cached_property
 from importlib import resources
 from pathlib import Path
@@ -315,18 +314,6 @@ class SearchOutput:
         coords = self.image_to_map(points)
         return np.stack([bilinear(self.boxes[..., k], coords, np.nan) for k in range(4)], axis=1)
 
-    def for_target(self, size: tuple[float, float]) -> SearchOutput:
-        """This search decoded for a target of ``size`` (w, h, image pixels) instead of the one
-        the crop was sized for: the same crop, maps and boxes; the scale/ratio penalty, the
-        windowed score and :meth:`best`'s size blend against ``size`` (``siamese.share_cells``:
-        NanoTrack's own step read from the fusion's search)."""
-        tw, th = _F32(size[0]), _F32(size[1])
-        bw = self.corners[..., 2] - self.corners[..., 0]
-        bh = self.corners[..., 3] - self.corners[..., 1]
-        penalty, pscore = _penalised(bw, bh, tw, th, _F32(self.geometry.scale_z), self.prob, self.params)
-        geometry = replace(self.geometry, target_size=(float(tw), float(th)))
-        return replace(self, penalty=penalty, pscore=pscore, geometry=geometry)
-
     def best(self) -> NanoTrackBox:
         """The best cell and the state update, exactly as ``cv2.TrackerNano.update``."""
         i, j = np.unravel_index(int(np.argmax(self.pscore)), self.pscore.shape)
@@ -418,27 +405,6 @@ def _change(r: np.ndarray) -> np.ndarray:
     return np.maximum(r, _F32(1) / r)
 
 
-@functools.lru_cache(maxsize=1)
-def _hanning() -> np.ndarray:
-    """The cosine window over the score map (``cv2.createHanningWindow``, float32)."""
-    window = cv2.createHanningWindow((SCORE_SIZE, SCORE_SIZE), cv2.CV_32F)
-    window.setflags(write=False)
-    return window
-
-
-def _penalised(bw: np.ndarray, bh: np.ndarray, tw: np.float32, th: np.float32, scale_z: np.float32,
-               prob: np.ndarray, p: NanoTrackParams) -> tuple[np.ndarray, np.ndarray]:
-    """OpenCV's scale/ratio change penalty of the cells' boxes ``bw x bh`` (search-crop pixels)
-    against a target of ``tw x th`` image pixels, and the windowed score ``pscore``."""
-    sw, sh = tw * scale_z, th * scale_z  # the target in search-crop pixels
-    sc = _change(_size_measure(bw, bh) / _size_measure(sw, sh))
-    rc = _change((sw / sh) / (bw / bh))
-    penalty = np.exp((rc * sc - _F32(1)) * _F32(p.penalty_k) * _F32(-1)).astype(_F32)
-    wi = _F32(p.window_influence)
-    pscore = (penalty * prob * (_F32(1) - wi) + _hanning() * wi).astype(_F32)
-    return penalty, pscore
-
-
 #: runtimes for the per-frame search (the template always runs on cv2.dnn, see the module docstring)
 RUNTIMES = ("onnxruntime", "cv2")
 
@@ -473,7 +439,7 @@ class NanoTrackNet:
         if runtime == "onnxruntime":
             self._ort = (_ort_session(paths.backbone, "backbone", self.threads),
                          _ort_session(paths.head, "head", self.threads))
-        self.window = _hanning()
+        self.window = cv2.createHanningWindow((SCORE_SIZE, SCORE_SIZE), cv2.CV_32F)
         g = (np.arange(SCORE_SIZE, dtype=_F32) - _F32(GRID_CENTER)) * _F32(STRIDE) + _F32(GRID_OFFSET)
         self.grid_x = np.tile(g, (SCORE_SIZE, 1))
         self.grid_y = np.ascontiguousarray(self.grid_x.T)
@@ -554,8 +520,13 @@ class NanoTrackNet:
         x2 = self.grid_x + reg[2]
         y2 = self.grid_y + reg[3]
         scale_z = _F32(scale)
+        sw, sh = tw * scale_z, th * scale_z  # the target in search-crop pixels
         bw, bh = x2 - x1, y2 - y1
-        penalty, pscore = _penalised(bw, bh, tw, th, scale_z, prob, p)
+        sc = _change(_size_measure(bw, bh) / _size_measure(sw, sh))
+        rc = _change((sw / sh) / (bw / bh))
+        penalty = np.exp((rc * sc - _F32(1)) * _F32(p.penalty_k) * _F32(-1)).astype(_F32)
+        wi = _F32(p.window_influence)
+        pscore = (penalty * prob * (_F32(1) - wi) + self.window * wi).astype(_F32)
         corners = np.stack([x1, y1, x2, y2], axis=-1).astype(_F32)
         boxes = np.stack([cx + (x1 - _F32(GRID_OFFSET)) / scale_z, cy + (y1 - _F32(GRID_OFFSET)) / scale_z,
                           bw / scale_z, bh / scale_z], axis=-1).astype(_F32)
@@ -586,13 +557,7 @@ class NanoTrackState:
     def step(self, net: NanoTrackNet, frame: np.ndarray,
              template: np.ndarray) -> tuple[SearchOutput, NanoTrackBox]:
         """One tracking step: ``net``'s search around the state, the state moved to its best cell's box."""
-        return self.step_on(net.search(frame, self.center, self.size, template))
-
-    def step_on(self, out: SearchOutput) -> tuple[SearchOutput, NanoTrackBox]:
-        """The tracking step on a search already run (a crop around the state, or one near it:
-        :meth:`SearchOutput.for_target` decodes it for this state's size), the state moved."""
-        if out.geometry.target_size != self.size:
-            out = out.for_target(self.size)
+        out = net.search(frame, self.center, self.size, template)
         best = out.best()
         self.center, self.size = best.center, best.size
         return out, best

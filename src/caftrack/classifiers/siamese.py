@@ -42,7 +42,6 @@ import torch
 from ..tracking.warping import ASPECT, PATCH_SIZE, SCALE, box_to_state, state_to_box, states_to_boxes
 from .base import Classifier, FrameView, Proposal, Refiner
 from .nanotrack import (
-    STRIDE,
     NanoTrackBox,
     NanoTrackNet,
     NanoTrackParams,
@@ -120,18 +119,13 @@ class SiameseClassifier(Classifier):
         _, _, w, h = state_to_box(view.prediction)
         center = (float(view.prediction[0]), float(view.prediction[1]))
         pending = None
-        stepped = view.has("siamese.track")  # recovery asked for the own track's find already
-        share = self.config.recovery.local_first and not stepped and self._shares(center, (w, h))
-        if self.config.recovery.local_first and not stepped and not share:
+        if self.config.recovery.local_first and not view.has("siamese.track"):
             _bgr(view)  # computed here, not in two threads at once
             # NanoTrack's own step and the fusion's search are independent: with onnxruntime
             # (sessions release the GIL, thread-safe) they run on two threads at once
             pending = _crop_pool(os.getpid()).submit(self._step_track, view) if self.net.thread_safe else None
         self.out = self._search(view, center, (w, h))
-        if share:  # NanoTrack's own step reads this search, decoded for its own size
-            out = self.out
-            view.memo("siamese.track", lambda: self.track.step_on(out))
-        elif pending is not None:
+        if pending is not None:
             pending.result()
         elif self.config.recovery.local_first:
             self._step_track(view)  # memoised: already stepped if recovery asked for its find
@@ -140,19 +134,6 @@ class SiameseClassifier(Classifier):
         self.presence = self._confidence(self.peak)
         s = self.config.siamese
         return self._proposal(self.out.best(), s.seed_fraction, s.seed_std) if s.seed_fraction else None
-
-    def _shares(self, center: tuple[float, float], size: tuple[float, float]) -> bool:
-        """``siamese.share_cells``: is NanoTrack's own state near enough to the fusion's search
-        (around ``center``, caftrack's convention, for a target of ``size``) for its step to read it?"""
-        s = self.config.siamese
-        if not s.share_cells:
-            return False
-        own_center, own_size = self.track.center, self.track.size
-        _, scale_z, side = search_scale(size[0], size[1])
-        _, _, own_side = search_scale(*own_size)
-        dx, dy = center[0] + HALF - own_center[0], center[1] + HALF - own_center[1]
-        near = math.hypot(dx, dy) * scale_z / STRIDE <= s.share_cells
-        return near and abs(own_side - side) <= s.share_scale * side
 
     def _step_track(self, view: FrameView) -> tuple[SearchOutput, NanoTrackBox]:
         """NanoTrack's own step on this frame, once per frame (:meth:`NanoTrackState.step`)."""

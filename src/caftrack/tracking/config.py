@@ -436,13 +436,6 @@ class SiameseConfig(Section):
     #: the margin over the reference peak, which falls when the target is lost, where the
     #: probability stays high: median 0.62 on lost frames). Tried, off: docs/caf-plus.md
     size_rate: str = setting("prob", choices=("prob", "readout"))
-    #: with ``recovery.local_first``: the fusion reads NanoTrack's own search (one search a frame
-    #: instead of two) when the own crop's centre is within ``share_cells`` map cells of the
-    #: prediction's (a cell is 16 crop pixels) and the two crops' sides differ by at most
-    #: ``share_scale`` (relative), decoded for the prediction's size (penalty, window, size
-    #: blend). The own track stays ``cv2.TrackerNano``'s exactly. 0 = never
-    share_cells: float = setting(0.0, 0.0, 8.0)
-    share_scale: float = setting(0.05, 0.0, 1.0)
     # NanoTrack's post-processing that picks its box: cv2.TrackerNano's values
     window_influence: float = setting(0.455, 0.0, 1.0)
     penalty_k: float = setting(0.055, 0.0, 10.0)
