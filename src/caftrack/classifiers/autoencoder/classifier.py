@@ -150,10 +150,11 @@ class EncoderClassifier(nn.Module):
             return 0.5 * (w * (self.output(code.to(self.head.weight.dtype)) - y).pow(2)).sum() / x.shape[0]
 
         if solver == "gram":
-            first = trained[0]
+            layers = list(trained.children())  # the first trained Linear, its Sigmoid, the layers above
+            first = layers[0]
             assert isinstance(first, nn.Linear)
-            loss = gram_descent(first, trained[1:], list(self.head.named_parameters()), x, loss_of, iterations,
-                                learning_rate, weight_decay, low)
+            loss = gram_descent(first, nn.Sequential(*layers[1:]), list(self.head.named_parameters()), x, loss_of,
+                                iterations, learning_rate, weight_decay, low)
             return float(loss)
         # weight decay goes by the parameter's name ending (weight / bias), so local names do
         opt = weight_decay_sgd([*trained.named_parameters(), *self.head.named_parameters()],
