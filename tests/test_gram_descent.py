@@ -64,6 +64,20 @@ def test_in_float32_the_two_solvers_differ_by_rounding_only():
     assert float((net.confidence(probe) - _network().confidence(probe)).abs().max()) > 1e-2  # it learned
 
 
+def test_in_bfloat16_the_gram_solver_rounds_its_two_large_products_only():
+    """``precision="bfloat16"``: the first output and the last update are bfloat16 products, so the
+    weights leave float32's by more than float32's rounding (1e-5) and less than 0.01 (the weights are
+    of order 0.1; bfloat16 keeps 8 bits); the loss agrees with float32's to 0.5%."""
+    x, y = _data()
+    net = _network()
+    low = copy.deepcopy(net)
+    loss = net.fine_tune(x, y, 5, 1.0, 2e-3, solver="gram")
+    loss_low = low.fine_tune(x, y, 5, 1.0, 2e-3, precision="bfloat16", solver="gram")
+    gap = _max_difference(net, low)
+    assert 1e-5 < gap < 0.01, gap
+    assert abs(loss_low - loss) < 0.005 * loss
+
+
 def test_one_gram_step_by_hand():
     """A 3-input layer and one sigmoid output, two samples, one step at lr 0.5, penalty 0.1: the
     layer's new weights are (1 - lr c) W - lr D^T X with D = dLoss/dZ written out, its bias

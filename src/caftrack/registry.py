@@ -65,8 +65,8 @@ ENTRIES: dict[str, Entry] = {
     "caf-gradient": Entry("caf", FUSION_MODES["gradient"], "paper", "CAF with the gradient-image network only"),
     "caf-plus": Entry("caf", {}, "plus", "CAF+: five classifiers fused (NanoTrack's Siamese network among them), "
                       "size-relative motion, recovery after loss"),
-    "caf-plus-0.6": Entry("caf", PLUS_06, "paper", "caftrack 0.6's caf-plus: the fine-tuning through autograd, "
-                          "two Siamese searches a frame"),
+    "caf-plus-0.6": Entry("caf", PLUS_06, "paper", "caftrack 0.6's caf-plus: the fine-tuning through autograd "
+                          "on every layer"),
     "caf-plus-0.5": Entry("caf", PLUS_05, "paper", "caftrack 0.5's caf-plus: a fine-tuning on every frame below tau, "
                           "a second window to learn from"),
     "caf-plus-0.3": Entry("caf", PLUS_03, "paper", "caftrack 0.3's caf-plus: recovery by whole-frame search only"),

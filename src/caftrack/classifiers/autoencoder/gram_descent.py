@@ -55,7 +55,7 @@ def gram_descent(first: nn.Linear, rest: nn.Module, head_params: list[tuple[str,
         w0 = first.weight.detach()
         bias = first.bias.detach().clone()
         out = _product(x, w0.t(), low)  # X W_0^T, N x k
-        gram = x @ x.t()  # N x N, float32: the recursion's only product with the samples
+        gram = x @ x.t()  # N x N in the network's type, never bfloat16: the recursion's only product with X
         accumulated = torch.zeros_like(out)  # A of the module docstring
     opt = weight_decay_sgd([*rest.named_parameters(), *head_params], learning_rate, weight_decay, fused=True)
     loss = torch.zeros(())
@@ -80,4 +80,3 @@ def gram_descent(first: nn.Linear, rest: nn.Module, head_params: list[tuple[str,
             first.weight.mul_(keep ** iterations).add_(step, alpha=-learning_rate)  # w0 is its storage
             first.bias.copy_(bias)
     return loss.detach()
-
