@@ -732,7 +732,7 @@ PLUS: dict[str, Any] = {
     **PLUS_06,
     # the fine-tuning's first trained layer steps through the samples' Gram matrix: the same
     # gradient descent in exact arithmetic, two large products instead of two per iteration
-    # (one network's fine-tuning 10.5 -> 7.1 ms, median of 15 alternating rounds, 2 threads)
+    # (one network's fine-tuning 9.5 -> 7.3 ms, 2 threads: benchmarks/fine_tune_speed.py)
     "autoencoder.tune_solver": "gram",
 }
 

@@ -1,0 +1,86 @@
+"""One auto-encoder classifier's fine-tuning (paper III.B, III.C): the two solvers at two precisions.
+
+    python benchmarks/fine_tune_speed.py [--threads 2] [--rounds 15] [--per-round 8] [--iterations 5]
+
+The shipped gray encoder plus its sigmoid unit is fine-tuned on 21 positives and 100 negatives (the
+online update's counts in caf-plus: the first frame's 10 positives, the first patch and the last ten
+tracked ones; 100 negatives), CIFAR-shaped 32x32 patches drawn with a fixed seed, at the online rate
+and penalty (lr 1, weight decay 2e-3). Each round times ``--per-round`` fine-tunings of each variant in
+turn ("autograd" / "gram" x float32 / bfloat16, ``autoencoder.tune_solver`` and ``tune_precision``), so
+that a load from another process hits all four alike; the median of the round medians and the
+range over the rounds are printed, in milliseconds, with the thread count and whether the CPU has
+bfloat16 units. It also prints each variant's largest weight difference from float32 autograd.
+"""
+
+from __future__ import annotations
+
+import argparse
+import copy
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
+
+from caftrack.classifiers.autoencoder.channels import Channel  # noqa: E402
+from caftrack.classifiers.autoencoder.classifier import (  # noqa: E402
+    EncoderClassifier,
+    bfloat16_is_native,
+    head_init,
+)
+from caftrack.classifiers.autoencoder.features import channel_features  # noqa: E402
+from caftrack.classifiers.autoencoder.weights import Autoencoders  # noqa: E402
+from caftrack.tracking.malloc_tuning import keep_frame_buffers  # noqa: E402
+
+VARIANTS = (("autograd", "float32"), ("autograd", "bfloat16"), ("gram", "float32"), ("gram", "bfloat16"))
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--rounds", type=int, default=15)
+    ap.add_argument("--per-round", type=int, default=8)
+    ap.add_argument("--iterations", type=int, default=5)
+    args = ap.parse_args(argv)
+    torch.set_num_threads(args.threads)
+    keep_frame_buffers()
+    g = torch.Generator().manual_seed(0)
+    x = channel_features(torch.rand(121, 32, 32, generator=g), Channel("gray"))
+    y = torch.cat([torch.ones(21), torch.zeros(100)])
+    base = EncoderClassifier(Autoencoders(None, ("gray",)).network(Channel("gray")), head_init(g))
+
+    def tune(net: EncoderClassifier, solver: str, precision: str) -> None:
+        net.fine_tune(x, y, args.iterations, 1.0, 2e-3, precision=precision, solver=solver)
+
+    nets = [copy.deepcopy(base) for _ in range(args.per_round)]
+    for v in VARIANTS:  # warm-up
+        tune(copy.deepcopy(base), *v)
+    medians: dict[tuple[str, str], list[float]] = {v: [] for v in VARIANTS}
+    for _ in range(args.rounds):
+        for v in VARIANTS:
+            times = []
+            for net in nets:
+                t = time.perf_counter()
+                tune(net, *v)
+                times.append(time.perf_counter() - t)
+            medians[v].append(float(np.median(times)) * 1e3)
+    reference = copy.deepcopy(base)
+    tune(reference, *VARIANTS[0])
+    print(f"# {args.iterations} iterations on {len(y)} samples, threads={torch.get_num_threads()}, "
+          f"bfloat16 units={'yes' if bfloat16_is_native() else 'no'}, {args.rounds} rounds of {args.per_round}")
+    for v in VARIANTS:
+        net = copy.deepcopy(base)
+        tune(net, *v)
+        gap = max(float((p - q).abs().max()) for p, q in zip(net.state_dict().values(),
+                                                             reference.state_dict().values()))
+        r = np.array(medians[v])
+        print(f"{v[0]:9s} {v[1]:9s} median {np.median(r):6.2f} ms  range {r.min():6.2f}-{r.max():6.2f}  "
+              f"max |dW| from float32 autograd {gap:.1e}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
