@@ -102,6 +102,33 @@ class SiameseClassifier(Classifier):
         #: NanoTrack's own state, stepped on every frame with ``recovery.local_first`` and never
         #: set from the fusion's estimate (:meth:`track_find`)
         self.track = NanoTrackState.of_box(box)
+        #: ``siamese.size_calibration``: the network's box on the first frame over the given box,
+        #: (w, h); the network's regressed sizes are divided by it (1, 1 without calibration)
+        self.bias = self._first_frame_bias(view, box) if self.config.siamese.size_calibration else (1.0, 1.0)
+
+    def _first_frame_bias(self, view: FrameView, box) -> tuple[float, float]:
+        """The box the network regresses at the first box's centre, on the first frame searched
+        around it, over the first box (the truth): its size bias for this target, clipped to
+        [1/1.5, 1.5] per side (a larger one is taken for a failed search, not a bias)."""
+        x, y, w, h = (float(v) for v in box)
+        center = (x + (w - 1) / 2, y + (h - 1) / 2)  # caftrack's convention (box_to_state)
+        out = self._search(view, center, (w, h))
+        found = out.boxes_at(np.array([[center[0] + HALF, center[1] + HALF]]))[0]
+        if not np.isfinite(found).all():
+            return (1.0, 1.0)
+        return (float(np.clip(found[2] / w, 1 / 1.5, 1.5)), float(np.clip(found[3] / h, 1 / 1.5, 1.5)))
+
+    def _calibrated(self, boxes: np.ndarray) -> np.ndarray:
+        """Regressed boxes ``(N, 4)`` (x, y, w, h) with their sizes divided by the first frame's
+        bias about their centres (the boxes themselves without ``siamese.size_calibration``)."""
+        if self.bias == (1.0, 1.0):
+            return boxes
+        out = boxes.copy()
+        cx, cy = boxes[:, 0] + boxes[:, 2] / 2, boxes[:, 1] + boxes[:, 3] / 2
+        out[:, 2] = boxes[:, 2] / self.bias[0]
+        out[:, 3] = boxes[:, 3] / self.bias[1]
+        out[:, 0], out[:, 1] = cx - out[:, 2] / 2, cy - out[:, 3] / 2
+        return out
 
     def _search(self, view: FrameView, center: tuple[float, float], size: tuple[float, float]) -> SearchOutput:
         return self.net.search(_bgr(view), (center[0] + HALF, center[1] + HALF), size, self.template)
@@ -109,7 +136,7 @@ class SiameseClassifier(Classifier):
     def _proposal(self, best: NanoTrackBox, fraction: float, std: float, score: float | None = None) -> Proposal:
         scale = None
         if self.config.siamese.seed_scale:  # the box's area at the tracker's fixed aspect
-            w, h = best.size
+            w, h = best.size[0] / self.bias[0], best.size[1] / self.bias[1]
             scale = math.sqrt(w * h / self.aspect0) / PATCH_SIZE
         return Proposal((best.center[0] - HALF, best.center[1] - HALF), fraction, std, scale,
                         score=best.prob if score is None else score)
@@ -172,7 +199,7 @@ class SiameseClassifier(Classifier):
         centers = states[:, :2].numpy() + HALF
         conf = self._readout(centers)
         if s.overlap:
-            conf = conf * _overlap(states_to_boxes(states).numpy(), self.out.boxes_at(centers))
+            conf = conf * _overlap(states_to_boxes(states).numpy(), self._calibrated(self.out.boxes_at(centers)))
         return torch.from_numpy(conf.astype(np.float32))
 
     def redetect(self, view: FrameView, size: tuple[float, float], max_crops: int) -> Proposal | None:
@@ -200,7 +227,7 @@ class SiameseClassifier(Classifier):
         margin, out = best
         peak = self._confidence(margin)
         i, j = np.unravel_index(int(np.argmax(out.margin)), out.margin.shape)
-        x, y, bw, bh = (float(v) for v in out.boxes[i, j])
+        x, y, bw, bh = (float(v) for v in self._calibrated(out.boxes[i, j][None])[0])
         center = (x + bw / 2 - HALF, y + bh / 2 - HALF)
         scale = math.sqrt(bw * bh / self.aspect0) / PATCH_SIZE if self.config.siamese.seed_scale else None
         return Proposal(center, self.config.recovery.fraction, self.config.siamese.seed_std, scale, score=peak)
@@ -216,7 +243,7 @@ class SiameseClassifier(Classifier):
         centre (:meth:`_readout`: the margin over the reference with readout "margin"; no overlap factor)."""
         assert self.out is not None
         center = estimate[:2].numpy()[None] + HALF
-        box = self.out.boxes_at(center)[0]
+        box = self._calibrated(self.out.boxes_at(center))[0]
         if not np.isfinite(box).all():
             return None
         conf = self._readout(center) if self.config.siamese.size_rate == "readout" else self.out.prob_at(center)

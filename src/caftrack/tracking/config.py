@@ -436,6 +436,10 @@ class SiameseConfig(Section):
     #: the margin over the reference peak, which falls when the target is lost, where the
     #: probability stays high: median 0.62 on lost frames). Tried, off: docs/caf-plus.md
     size_rate: str = setting("prob", choices=("prob", "readout"))
+    #: the network's regressed sizes (box size, seeds' scale, the overlap read-out, finds) divided by
+    #: its bias on this target, measured once on the first frame: the box it regresses at the given
+    #: box's centre over the given box, per side, clipped to [1/1.5, 1.5]
+    size_calibration: bool = setting(False)
     # NanoTrack's post-processing that picks its box: cv2.TrackerNano's values
     window_influence: float = setting(0.455, 0.0, 1.0)
     penalty_k: float = setting(0.055, 0.0, 10.0)
