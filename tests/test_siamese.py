@@ -107,6 +107,38 @@ def test_overlap_readout_prefers_the_right_size():
     assert np.allclose(same, same[1])
 
 
+def test_size_calibration_divides_the_networks_sizes_by_its_first_frame_bias():
+    """``siamese.size_calibration``: the bias is the network's box at the first box's centre over the
+    first box (measured here with a search of our own); the box read at the estimate keeps its centre
+    and has its sizes divided by the bias; a regressed box 3 x as wide and a fifth as tall gives a bias
+    clipped to (1.5, 1/1.5); off, nothing is divided."""
+    (f0, f1), (b0, b1) = _scene([(100, 90), (106, 93)])
+    plain = _siamese(f0, b0)
+    assert plain.bias == (1.0, 1.0)
+    clf = _siamese(f0, b0, **PROB, **{"siamese.size_calibration": True})
+    x, y, w, h = b0
+    center = (x + (w - 1) / 2, y + (h - 1) / 2)
+    found = plain._search(FrameView(f0), center, (w, h)).boxes_at(np.array([[center[0] + 0.5, center[1] + 0.5]]))[0]
+    np.testing.assert_allclose(clf.bias, (found[2] / w, found[3] / h), rtol=1e-6)
+    assert clf.bias != (1.0, 1.0)
+    for c in (plain, clf):
+        view = FrameView(f1, 2)
+        view.prediction = box_to_state(b0)
+        c.look(view)
+    estimate = box_to_state(b1)
+    raw, _ = plain.box_at(estimate)
+    cal, _ = clf.box_at(estimate)
+    np.testing.assert_allclose(cal[2:], raw[2:] / np.array(clf.bias), rtol=1e-5)
+    np.testing.assert_allclose(cal[:2] + cal[2:] / 2, raw[:2] + raw[2:] / 2, atol=1e-4)
+
+    class Regressed:  # a search whose box is 3 x as wide and a fifth as tall as the given box
+        def boxes_at(self, points):
+            return np.array([[x, y, 3 * w, h / 5]])
+
+    clf._search = lambda *args: Regressed()
+    assert clf._first_frame_bias(FrameView(f0), b0) == (1.5, 1 / 1.5)
+
+
 def test_redetect_finds_the_target_anywhere_in_the_frame():
     (f0, f1), (b0, b1) = _scene([(20, 20), (240, 170)])
     clf = _siamese(f0, b0, **{"siamese.readout": "margin"})  # the preset's: finds on the margin's scale
