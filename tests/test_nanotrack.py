@@ -28,6 +28,7 @@ from caftrack.classifiers.nanotrack import (
     MODEL_FILES,
     NanoTrackNet,
     NanoTrackParams,
+    bilinear,
     crop_square,
     nanotrack_model_paths,
     shipped_models_dir,
@@ -235,6 +236,19 @@ def test_readout_is_bilinear_between_grid_points(search_output):
         want.append((p[r0, c0] * (1 - fc) + p[r0, c0 + 1] * fc) * (1 - fr)
                     + (p[r0 + 1, c0] * (1 - fc) + p[r0 + 1, c0 + 1] * fc) * fr)
     np.testing.assert_allclose(out.prob_at(out.map_to_image(q)), want, atol=1e-6)
+
+
+def test_several_maps_read_at_once_are_each_read_alone():
+    """``bilinear`` on a (16, 16, 4) stack gives, map by map, the very numbers of four single reads,
+    inside, on the border, outside and at non-finite points (``boxes_at`` reads its four at once)."""
+    rng = np.random.default_rng(5)
+    maps = rng.random((16, 16, 4)).astype(np.float32)
+    q = np.array([[3.25, 7.5], [0.0, 0.0], [15.0, 15.0], [14.9, 0.1], [-0.5, 3.0], [np.nan, 2.0], [7.0, 16.5]])
+    together = bilinear(maps, q, np.nan)
+    alone = np.stack([bilinear(maps[..., k], q, np.nan) for k in range(4)], axis=1)
+    assert together.shape == (7, 4)
+    assert np.array_equal(together, alone, equal_nan=True)
+    assert np.isnan(together[4:]).all() and np.isfinite(together[:4]).all()
 
 
 def test_readout_outside_the_map_is_the_fill_value(search_output):

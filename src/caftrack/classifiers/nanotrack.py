@@ -311,8 +311,7 @@ class SearchOutput:
     def boxes_at(self, points: np.ndarray) -> np.ndarray:
         """The regressed box ``(N, 4)`` (x, y, w, h, image pixels) at image points ``(N, 2)``: the
         cells' boxes, bilinear between the four nearest; NaN outside the map."""
-        coords = self.image_to_map(points)
-        return np.stack([bilinear(self.boxes[..., k], coords, np.nan) for k in range(4)], axis=1)
+        return bilinear(self.boxes, self.image_to_map(points), np.nan)
 
     def best(self) -> NanoTrackBox:
         """The best cell and the state update, exactly as ``cv2.TrackerNano.update``."""
@@ -359,19 +358,22 @@ class SearchOutput:
 
 
 def bilinear(grid: np.ndarray, coords: np.ndarray, outside: float = 0.0) -> np.ndarray:
-    """``grid`` (R, C) read at fractional ``coords`` (N, 2) = (col, row): bilinear inside
-    ``[0, C-1] x [0, R-1]``, ``outside`` elsewhere (and for non-finite coordinates)."""
+    """``grid`` (R, C), or (R, C, K) for K maps at once, read at fractional ``coords`` (N, 2) =
+    (col, row): bilinear inside ``[0, C-1] x [0, R-1]``, ``outside`` elsewhere (and for non-finite
+    coordinates); (N,) or (N, K) values, each map's the same numbers as read alone."""
     g = np.asarray(grid, dtype=np.float64)
     q = np.asarray(coords, dtype=np.float64).reshape(-1, 2)
-    rows, cols = g.shape
+    rows, cols = g.shape[:2]
     x, y = q[:, 0], q[:, 1]
     inside = np.isfinite(x) & np.isfinite(y) & (x >= 0) & (x <= cols - 1) & (y >= 0) & (y <= rows - 1)
-    out = np.full(len(q), float(outside))
+    out = np.full((len(q), *g.shape[2:]), float(outside))
     if inside.any():
         xi, yi = x[inside], y[inside]
         x0 = np.minimum(np.floor(xi).astype(np.intp), cols - 2)
         y0 = np.minimum(np.floor(yi).astype(np.intp), rows - 2)
         fx, fy = xi - x0, yi - y0
+        if g.ndim == 3:  # one weight per point, broadcast over the maps
+            fx, fy = fx[:, None], fy[:, None]
         top = g[y0, x0] * (1 - fx) + g[y0, x0 + 1] * fx
         bot = g[y0 + 1, x0] * (1 - fx) + g[y0 + 1, x0 + 1] * fx
         out[inside] = top * (1 - fy) + bot * fy
