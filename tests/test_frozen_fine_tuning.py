@@ -12,11 +12,10 @@ import torch
 
 from caftrack import CAFConfig, CAFTracker
 from caftrack.bench.datasets import load_folder_sequence
-from caftrack.classifiers.autoencoder.classifier import EncoderClassifier
-from caftrack.classifiers.autoencoder.weights import load_autoencoders
 from caftrack.foundation.errors import ConfigError
+from encoder_samples import gray_network as _network
+from encoder_samples import samples
 
-FIXTURE = Path(__file__).parent / "fixtures" / "cifar10-test-gray-500.npy"
 CLIP = Path(__file__).resolve().parents[1] / "data" / "clips" / "CarDark-100"
 
 
@@ -27,12 +26,7 @@ def clip():
 
 
 def _data(n_pos: int = 10, n_neg: int = 50) -> tuple[torch.Tensor, torch.Tensor]:
-    x = torch.from_numpy(np.load(FIXTURE)[: n_pos + n_neg].reshape(n_pos + n_neg, -1).astype(np.float32) / 255.0)
-    return x, torch.cat([torch.ones(n_pos), torch.zeros(n_neg)])
-
-
-def _network() -> EncoderClassifier:
-    return EncoderClassifier(load_autoencoders(None)["gray"], generator=torch.Generator().manual_seed(0))
+    return samples(n_pos, n_neg)
 
 
 def test_the_first_layer_keeps_its_weights_and_the_rest_learns():

@@ -6,7 +6,6 @@ and float32, with and without the first layer frozen, and check the identity it 
 from __future__ import annotations
 
 import copy
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -14,21 +13,14 @@ import torch
 from torch import nn
 
 from caftrack import CAFConfig
-from caftrack.classifiers.autoencoder.classifier import EncoderClassifier
 from caftrack.classifiers.autoencoder.gram_descent import gram_descent
-from caftrack.classifiers.autoencoder.weights import load_autoencoders
 from caftrack.foundation.errors import ConfigError
-
-FIXTURE = Path(__file__).parent / "fixtures" / "cifar10-test-gray-500.npy"
+from encoder_samples import gray_network as _network
+from encoder_samples import patches, samples
 
 
 def _data(n_pos: int = 12, n_neg: int = 60) -> tuple[torch.Tensor, torch.Tensor]:
-    x = torch.from_numpy(np.load(FIXTURE)[: n_pos + n_neg].reshape(n_pos + n_neg, -1).astype(np.float32) / 255.0)
-    return x, torch.cat([torch.ones(n_pos), torch.zeros(n_neg)])
-
-
-def _network() -> EncoderClassifier:
-    return EncoderClassifier(load_autoencoders(None)["gray"], generator=torch.Generator().manual_seed(0))
+    return samples(n_pos, n_neg)
 
 
 def _max_difference(a: nn.Module, b: nn.Module) -> float:
@@ -54,7 +46,7 @@ def test_in_float32_the_two_solvers_differ_by_rounding_only():
     """float32, the online fine-tuning's five iterations on 72 CIFAR patches: the weights agree to
     1e-5, the confidences on 200 other patches to 1e-5 (the networks' outputs are in (0, 1))."""
     x, y = _data()
-    probe = torch.from_numpy(np.load(FIXTURE)[300:500].reshape(200, -1).astype(np.float32) / 255.0)
+    probe = patches(300, 200)
     net = _network()
     gram = copy.deepcopy(net)
     net.fine_tune(x, y, 5, 1.0, 2e-3, solver="autograd")

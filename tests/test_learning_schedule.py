@@ -13,6 +13,7 @@ from caftrack import CAFConfig, CAFTracker
 from caftrack.bench.datasets import load_folder_sequence
 from caftrack.classifiers import search_window
 from caftrack.classifiers.correlation_filter import CorrelationFilter
+from caftrack.foundation.boxes import iou_many
 from caftrack.foundation.errors import ConfigError
 
 CLIP = Path(__file__).resolve().parents[1] / "data" / "clips" / "CarDark-100"
@@ -75,13 +76,7 @@ def test_learning_from_the_look_cuts_one_window_a_frame(clip, monkeypatch):
         tracker = CAFTracker(CAFConfig.plus().replace(threads=1, seed=0, window__learn_from_look=reuse))
         tracker.init(frames[0], gt[0])
         cuts.clear()
-        ious = []
-        for f, g in zip(frames[1:], gt[1:]):
-            box = tracker.update(f).box
-            x1, y1 = max(box[0], g[0]), max(box[1], g[1])
-            x2, y2 = min(box[0] + box[2], g[0] + g[2]), min(box[1] + box[3], g[1] + g[3])
-            inter = max(0.0, x2 - x1) * max(0.0, y2 - y1)
-            ious.append(inter / (box[2] * box[3] + g[2] * g[3] - inter))
+        boxes = np.array([tracker.update(f).box for f in frames[1:]])
         counts[reuse] = len(cuts) / (len(frames) - 1)
-        assert min(ious) > 0.5
+        assert iou_many(boxes, gt[1:]).min() > 0.5
     assert counts == {False: 2.0, True: 1.0}

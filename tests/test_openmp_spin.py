@@ -13,7 +13,7 @@ import pytest
 SRC = Path(__file__).resolve().parents[1] / "src"
 PROBE = ("import os, sys\n{before}import caftrack\nfrom caftrack.foundation.openmp_spin import shorten_openmp_spin\n"
          "print(os.environ.get('GOMP_SPINCOUNT', 'unset'), shorten_openmp_spin())\n"
-         "import torch\nprint(torch.get_num_threads() >= 1)\n")
+         "import torch\n")  # torch then loads libgomp with that environment (check=True: it must not fail)
 
 
 def _probe(env_extra: dict[str, str], before: str = "") -> list[str]:
@@ -26,7 +26,7 @@ def _probe(env_extra: dict[str, str], before: str = "") -> list[str]:
 
 
 def test_importing_caftrack_sets_the_spin_count_before_torch_loads():
-    assert _probe({}) == ["20000", "True", "True"]
+    assert _probe({}) == ["20000", "True"]
 
 
 @pytest.mark.parametrize("env, expected", [
@@ -35,9 +35,9 @@ def test_importing_caftrack_sets_the_spin_count_before_torch_loads():
     ({"CAFTRACK_OPENMP_TUNING": "0"}, "unset"),
 ])
 def test_a_users_choice_is_left_alone(env, expected):
-    assert _probe(env) == [expected, "False", "True"]
+    assert _probe(env) == [expected, "False"]
 
 
 def test_too_late_once_torch_is_imported():
     """libgomp reads its environment when torch loads it: setting the count afterwards would be a lie."""
-    assert _probe({}, before="import torch\n") == ["unset", "False", "True"]
+    assert _probe({}, before="import torch\n") == ["unset", "False"]
