@@ -55,6 +55,8 @@ from .running_average import ReferencePeak
 
 #: NanoTrack's centre is half a pixel right of and below caftrack's (x + w/2 against x + (w-1)/2)
 HALF = 0.5
+#: ``siamese.size_calibration``: the first frame's bias is clipped to [1/BIAS_CLIP, BIAS_CLIP] per side
+BIAS_CLIP = 1.5
 
 
 def _overlap(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -109,14 +111,15 @@ class SiameseClassifier(Classifier):
     def _first_frame_bias(self, view: FrameView, box) -> tuple[float, float]:
         """The box the network regresses at the first box's centre, on the first frame searched
         around it, over the first box (the truth): its size bias for this target, clipped to
-        [1/1.5, 1.5] per side (a larger one is taken for a failed search, not a bias)."""
+        [1/BIAS_CLIP, BIAS_CLIP] per side (a larger one is taken for a failed search, not a bias)."""
         x, y, w, h = (float(v) for v in box)
         center = (x + (w - 1) / 2, y + (h - 1) / 2)  # caftrack's convention (box_to_state)
         out = self._search(view, center, (w, h))
         found = out.boxes_at(np.array([[center[0] + HALF, center[1] + HALF]]))[0]
         if not np.isfinite(found).all():
             return (1.0, 1.0)
-        return (float(np.clip(found[2] / w, 1 / 1.5, 1.5)), float(np.clip(found[3] / h, 1 / 1.5, 1.5)))
+        bias = np.clip(found[2:] / np.array([w, h]), 1 / BIAS_CLIP, BIAS_CLIP)
+        return (float(bias[0]), float(bias[1]))
 
     def _calibrated(self, boxes: np.ndarray) -> np.ndarray:
         """Regressed boxes ``(N, 4)`` (x, y, w, h) with their sizes divided by the first frame's
