@@ -88,3 +88,32 @@ def test_sampling_grid_is_the_affine_map_of_every_patch_pixel():
     uv1 = torch.stack([u, v, torch.ones_like(u)], -1).reshape(-1, 3)
     want = torch.matmul(uv1, mats.transpose(1, 2)).reshape(50, 32, 32, 2)
     assert torch.allclose(_sampling_grid(mats, 32), want, atol=1e-5)
+
+
+def test_axis_aligned_particles_take_the_general_grid_to_the_bit():
+    """No rotation and no skew (every caf-plus particle, also -0.0): the shortcut grid is the
+    general path's (affine_matrices + _sampling_grid) bit for bit, so are the patches; one rotated
+    particle sends the whole batch down the general path."""
+    from caftrack.tracking.warping import _axis_aligned_grid, _sampling_grid
+
+    g = torch.Generator().manual_seed(3)
+    states = box_to_state((40.0, 30.0, 37.0, 23.0)).repeat(200, 1)
+    states[:, :2] += torch.randn(200, 2, generator=g, dtype=torch.float64) * 5
+    states[:, 2] *= 1 + 0.1 * torch.rand(200, generator=g, dtype=torch.float64)
+    states[:, 4] *= 1 + 0.1 * torch.rand(200, generator=g, dtype=torch.float64)
+    states[::7, 3] = -0.0
+    h, w = 120, 160
+    nx, ny = 2.0 / (w - 1), 2.0 / (h - 1)
+    mats = affine_matrices(states) * torch.tensor([[nx], [ny]], dtype=torch.float64)
+    mats[:, :, 2] -= 1.0
+    general = _sampling_grid(mats.to(torch.float32), 32)
+    assert torch.equal(_axis_aligned_grid(states, nx, ny, 32), general)
+    img = torch.rand(h, w, generator=g) * 255
+    want = torch.nn.functional.grid_sample(img.reshape(1, 1, h, w).expand(200, 1, h, w), general,
+                                           mode="bilinear", padding_mode="border", align_corners=True)
+    assert torch.equal(warp_patches(img, states), want.reshape(200, 32, 32))
+    rotated = states.clone()
+    rotated[5, 3] = 0.3  # the general path for all: the rotated patch is not an axis-aligned one
+    patches = warp_patches(img, rotated)
+    assert torch.equal(patches[:5], want.reshape(200, 32, 32)[:5])
+    assert not torch.equal(patches[5], want.reshape(200, 32, 32)[5])

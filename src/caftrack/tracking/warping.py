@@ -88,20 +88,45 @@ def _sampling_grid(mats: torch.Tensor, patch: int) -> torch.Tensor:
     return torch.stack(planes, -1)
 
 
+def _axis_aligned_grid(states: torch.Tensor, nx: float, ny: float, patch: int) -> torch.Tensor:
+    """:func:`_sampling_grid` of float64 ``states`` with no rotation and no skew (every caf-plus
+    particle), already in ``grid_sample``'s [-1, 1] units (``nx``, ``ny``: 2 / (side - 1)).
+
+    There :func:`affine_matrices` is ``a = s``, ``b = c = 0``, ``d = s r`` exactly (cos 0 = 1 and
+    sin 0 = 0 leave every other term an exact 0), so a patch row's x and a patch column's y are
+    one product and one sum each, written straight into the grid: the same numbers to the bit as
+    the general path (test), without the trigonometry and the (N, P, P) planes of zeros (speed only).
+    """
+    c = _patch_coords(patch)
+    x_scale = (states[:, SCALE] * nx).to(torch.float32)
+    y_scale = ((states[:, SCALE] * states[:, ASPECT]) * ny).to(torch.float32)
+    x_shift = (states[:, CX] * nx - 1.0).to(torch.float32)
+    y_shift = (states[:, CY] * ny - 1.0).to(torch.float32)
+    grid = torch.empty(states.shape[0], patch, patch, 2, dtype=torch.float32)
+    grid[..., 0] = (x_scale[:, None] * c[None]).add_(x_shift[:, None])[:, None, :]  # varies along a row
+    grid[..., 1] = (y_scale[:, None] * c[None]).add_(y_shift[:, None])[:, :, None]  # varies down a column
+    return grid
+
+
 def warp_patches(gray: torch.Tensor, states: torch.Tensor, patch: int = PATCH_SIZE) -> torch.Tensor:
     """Sample the ``(N, patch, patch)`` patches of ``states`` from a float ``(H, W)`` gray frame.
 
     Bilinear interpolation, all particles in one ``grid_sample`` call. The matrices are
     composed with the pixel -> [-1, 1] normalisation of ``grid_sample`` first, so the grid is
-    one separable broadcast (:func:`_sampling_grid`).
+    one separable broadcast (:func:`_sampling_grid`; :func:`_axis_aligned_grid` when no particle
+    is rotated or skewed).
     """
     h, w = gray.shape
     n = states.shape[0]
-    mats = affine_matrices(states.to(torch.float64))  # (N, 2, 3) patch (u, v, 1) -> image (x, y)
-    norm = torch.tensor([[2.0 / max(w - 1, 1)], [2.0 / max(h - 1, 1)]], dtype=torch.float64)
-    mats = mats * norm
-    mats[:, :, 2] -= 1.0
-    grid = _sampling_grid(mats.to(torch.float32), patch)  # (N, P, P, 2)
+    s = states.to(torch.float64)
+    nx, ny = 2.0 / max(w - 1, 1), 2.0 / max(h - 1, 1)
+    if bool((s[:, ROTATION] == 0).all()) and bool((s[:, SKEW] == 0).all()):
+        grid = _axis_aligned_grid(s, nx, ny, patch)
+    else:
+        mats = affine_matrices(s)  # (N, 2, 3) patch (u, v, 1) -> image (x, y)
+        mats = mats * torch.tensor([[nx], [ny]], dtype=torch.float64)
+        mats[:, :, 2] -= 1.0
+        grid = _sampling_grid(mats.to(torch.float32), patch)  # (N, P, P, 2)
     frame = gray.to(torch.float32).reshape(1, 1, h, w).expand(n, 1, h, w)
     out = F.grid_sample(frame, grid, mode="bilinear", padding_mode="border",
                         align_corners=True)
