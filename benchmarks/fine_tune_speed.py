@@ -1,4 +1,4 @@
-"""One auto-encoder classifier's fine-tuning (paper III.B, III.C): the two solvers at two precisions.
+"""The auto-encoder classifiers' fine-tuning (paper III.B, III.C): the three solvers at two precisions.
 
     python benchmarks/fine_tune_speed.py [--threads 2] [--rounds 15] [--per-round 8] [--iterations 5]
 
@@ -6,10 +6,13 @@ The shipped gray encoder plus its sigmoid unit is fine-tuned on 21 positives and
 online update's counts in caf-plus: the first frame's 10 positives, the first patch and the last ten
 tracked ones; 100 negatives), CIFAR-shaped 32x32 patches drawn with a fixed seed, at the online rate
 and penalty (lr 1, weight decay 2e-3). Each round times ``--per-round`` fine-tunings of each variant in
-turn ("autograd" / "gram" x float32 / bfloat16, ``autoencoder.tune_solver`` and ``tune_precision``), so
-that a load from another process hits all four alike; the median of the round medians and the
-range over the rounds are printed, in milliseconds, with the thread count and whether the CPU has
-bfloat16 units. It also prints each variant's largest weight difference from float32 autograd.
+turn ("autograd" / "gram" / "joint" x float32 / bfloat16, ``autoencoder.tune_solver`` and
+``tune_precision``), so that a load from another process hits all of them alike; the median of the
+round medians and the range over the rounds are printed, in milliseconds, with the thread count and
+whether the CPU has bfloat16 units. It also prints each variant's largest weight difference from
+float32 autograd. The "pair" lines time what a tracker's frame does when both classifiers fine-tune:
+the gray and the gradient network on their features of the same patches, one after the other with
+"gram", in one batch with "joint" (:mod:`caftrack.classifiers.autoencoder.joint_descent`).
 """
 
 from __future__ import annotations
@@ -32,10 +35,13 @@ from caftrack.classifiers.autoencoder.classifier import (  # noqa: E402
     head_init,
 )
 from caftrack.classifiers.autoencoder.features import channel_features  # noqa: E402
+from caftrack.classifiers.autoencoder.joint_descent import joint_descent  # noqa: E402
 from caftrack.classifiers.autoencoder.weights import Autoencoders  # noqa: E402
 from caftrack.tracking.malloc_tuning import keep_frame_buffers  # noqa: E402
 
-VARIANTS = (("autograd", "float32"), ("autograd", "bfloat16"), ("gram", "float32"), ("gram", "bfloat16"))
+VARIANTS = (("autograd", "float32"), ("autograd", "bfloat16"), ("gram", "float32"), ("gram", "bfloat16"),
+            ("joint", "float32"), ("joint", "bfloat16"))
+PAIRS = (("gram", "bfloat16"), ("joint", "bfloat16"), ("gram", "float32"), ("joint", "float32"))
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -48,9 +54,13 @@ def main(argv: list[str] | None = None) -> int:
     torch.set_num_threads(args.threads)
     keep_frame_buffers()
     g = torch.Generator().manual_seed(0)
-    x = channel_features(torch.rand(121, 32, 32, generator=g), Channel("gray"))
+    samples = torch.rand(121, 32, 32, generator=g)
+    x = channel_features(samples, Channel("gray"))
+    x_gradient = channel_features(samples, Channel("gradient"))
     y = torch.cat([torch.ones(21), torch.zeros(100)])
-    base = EncoderClassifier(Autoencoders(None, ("gray",)).network(Channel("gray")), head_init(g))
+    networks = Autoencoders(None, ("gray", "gradient"))
+    base = EncoderClassifier(networks.network(Channel("gray")), head_init(g))
+    base_gradient = EncoderClassifier(networks.network(Channel("gradient")), head_init(g))
 
     def tune(net: EncoderClassifier, solver: str, precision: str) -> None:
         net.fine_tune(x, y, args.iterations, 1.0, 2e-3, precision=precision, solver=solver)
@@ -79,6 +89,31 @@ def main(argv: list[str] | None = None) -> int:
         r = np.array(medians[v])
         print(f"{v[0]:9s} {v[1]:9s} median {np.median(r):6.2f} ms  range {r.min():6.2f}-{r.max():6.2f}  "
               f"max |dW| from float32 autograd {gap:.1e}")
+
+    def tune_pair(pair: tuple[EncoderClassifier, EncoderClassifier], solver: str, precision: str) -> None:
+        if solver == "joint":
+            joint_descent(list(pair), [x, x_gradient], [y, y], args.iterations, 1.0, 2e-3, precision == "bfloat16")
+            return
+        for net, features in zip(pair, (x, x_gradient)):
+            net.fine_tune(features, y, args.iterations, 1.0, 2e-3, precision=precision, solver=solver)
+
+    pairs = [(copy.deepcopy(base), copy.deepcopy(base_gradient)) for _ in range(args.per_round)]
+    for v in PAIRS:  # warm-up
+        tune_pair((copy.deepcopy(base), copy.deepcopy(base_gradient)), *v)
+    pair_medians: dict[tuple[str, str], list[float]] = {v: [] for v in PAIRS}
+    for _ in range(args.rounds):
+        for v in PAIRS:
+            times = []
+            for pair in pairs:
+                t = time.perf_counter()
+                tune_pair(pair, *v)
+                times.append(time.perf_counter() - t)
+            pair_medians[v].append(float(np.median(times)) * 1e3)
+    print("# pair: the gray and the gradient network, the same 121 patches")
+    for v in PAIRS:
+        r = np.array(pair_medians[v])
+        how = "in one batch" if v[0] == "joint" else "one by one"
+        print(f"pair {v[0]:9s} {v[1]:9s} median {np.median(r):6.2f} ms  range {r.min():6.2f}-{r.max():6.2f}  ({how})")
     return 0
 
 

@@ -18,7 +18,7 @@ from caftrack import CAFConfig, CAFTracker
 from caftrack.bench.datasets import load_folder_sequence, load_otb_sequence
 from caftrack.foundation.boxes import iou_many
 from caftrack.registry import make_tracker
-from caftrack.tracking.config import FUSION_MODES, PLUS, PLUS_01, PLUS_02, PLUS_03, PLUS_05, PLUS_06
+from caftrack.tracking.config import FUSION_MODES, PLUS, PLUS_01, PLUS_02, PLUS_03, PLUS_05, PLUS_06, PLUS_07
 
 ROOT = Path(__file__).resolve().parents[1]
 CLIP = ROOT / "data" / "clips" / "CarDark-100"
@@ -84,6 +84,10 @@ def test_plus_preset_values_and_names():
     assert make_tracker("caf-plus-0.6").name == "caf-plus-0.6"
     assert make_tracker("caf-plus-0.6").config == cfg.replace(autoencoder__tune_solver="autograd")
     documented.update({"autoencoder.tune_solver": "gram"})  # round 9 (0.7)
+    assert PLUS_07 == documented
+    assert make_tracker("caf-plus-0.7").name == "caf-plus-0.7"
+    assert make_tracker("caf-plus-0.7").config == cfg.replace(autoencoder__tune_solver="gram")
+    documented.update({"autoencoder.tune_solver": "joint"})  # round 10 (0.8)
     assert PLUS == documented
     assert {k: cfg.value(k) for k in documented} == documented
     assert CAFTracker(cfg).name == "caf-plus" and CAFTracker().name == "caf"

@@ -53,8 +53,9 @@ Precision = Literal["float32", "bfloat16"]
 #: the precisions of the classifiers' matrix products (and of training, ``TrainConfig.precision``)
 PRECISIONS: tuple[str, ...] = ("float32", "bfloat16")
 #: how the auto-encoders' fine-tuning steps (``autoencoder.tune_solver``): every layer through
-#: autograd, or the first trained layer through the samples' Gram matrix
-TUNE_SOLVERS: tuple[str, ...] = ("autograd", "gram")
+#: autograd, the first trained layer through the samples' Gram matrix, or that with the layers
+#: above backpropagated by hand and both networks in one batch
+TUNE_SOLVERS: tuple[str, ...] = ("autograd", "gram", "joint")
 #: fusion rules: Eq. (1)-(5) (the paper), equal weights 1/M, or the weights given in ``fusion.weights``
 FUSION_RULES: tuple[str, ...] = ("adaptive", "average", "fixed")
 
@@ -295,7 +296,9 @@ class AutoencoderConfig(Section):
     #: autograd, the paper's loop as caftrack always ran it) or "gram" (the first layer that learns
     #: steps through the samples' Gram matrix: the same descent in exact arithmetic with two large
     #: products instead of two per iteration, :mod:`caftrack.classifiers.autoencoder.gram_descent`;
-    #: caf-plus since 0.7, a speed setting)
+    #: caf-plus 0.7, a speed setting) or "joint" (the Gram step, the layers above backpropagated
+    #: by hand, and the gray and gradient networks' fine-tunings of a frame in one batched pass,
+    #: :mod:`caftrack.classifiers.autoencoder.joint_descent`; a speed setting)
     tune_solver: str = setting("autograd", choices=TUNE_SOLVERS)
     # --- online update (III.C, IV.A) ---
     num_positives: int = setting(10, 1, 1000)  # IV.A positive samples for fine-tuning
@@ -730,14 +733,24 @@ PLUS_06: dict[str, Any] = {
     "window.learn_from_look": True,
 }
 
-#: the caf-plus preset: CAFConfig.plus() = CAFConfig().replace(**PLUS): 0.6's and round 9 of
-#: docs/caf-plus.md (a speed setting, tied with 0.6 on both splits)
-PLUS: dict[str, Any] = {
+#: caftrack 0.7's caf-plus (registry name ``caf-plus-0.7``): 0.6's and round 9 of docs/caf-plus.md
+#: (a speed setting, tied with 0.6 on both splits)
+PLUS_07: dict[str, Any] = {
     **PLUS_06,
     # the fine-tuning's first trained layer steps through the samples' Gram matrix: the same
     # gradient descent in exact arithmetic, two large products instead of two per iteration
     # (one network's fine-tuning 9.5 -> 7.3 ms, 2 threads: benchmarks/fine_tune_speed.py)
     "autoencoder.tune_solver": "gram",
+}
+
+#: the caf-plus preset: CAFConfig.plus() = CAFConfig().replace(**PLUS): 0.7's and round 10 of
+#: docs/caf-plus.md (a speed setting, tied with 0.7 on both splits)
+PLUS: dict[str, Any] = {
+    **PLUS_07,
+    # the Gram step with the layers above backpropagated by hand, and the gray and gradient
+    # networks' fine-tunings of a frame in one batched pass: the same descent in exact arithmetic
+    # (both networks' fine-tuning 15.5 -> 10.2 ms, 2 threads: benchmarks/fine_tune_speed.py)
+    "autoencoder.tune_solver": "joint",
 }
 
 #: caftrack 0.1's caf-plus (registry name ``caf-plus-0.1``): M = 4 without the Siamese classifier,

@@ -32,6 +32,7 @@ from ..base import Classifier, FrameView, LearnStep
 from .channels import Channel
 from .features import channel_features, to_gray
 from .gram_descent import gram_descent
+from .joint_descent import JointTuning, joint_descent
 from .network import LAYERS, DeepAutoEncoder
 from .samples import SamplePool, first_frame_positive_states, negative_states
 from .sgd import weight_decay_sgd
@@ -93,7 +94,7 @@ class EncoderClassifier(nn.Module):
         with torch.inference_mode():
             if precision == "bfloat16":
                 h = x.to(torch.bfloat16)
-                for weight, bias in self._bfloat16_layers():
+                for weight, bias in self.bfloat16_layers():
                     h = torch.sigmoid(F.linear(h, weight, bias))
                 return h.squeeze(-1).float()
             return self.forward(x)
@@ -102,7 +103,11 @@ class EncoderClassifier(nn.Module):
         """The encoder's linear layers, then the sigmoid unit's."""
         return [m for m in self.encoder if isinstance(m, nn.Linear)] + [self.head]
 
-    def _bfloat16_layers(self) -> list[tuple[torch.Tensor, torch.Tensor]]:
+    def weights_changed(self) -> None:
+        """Forget the bfloat16 copies of the weights (:meth:`confidence` rounds them again)."""
+        self._bfloat16 = None
+
+    def bfloat16_layers(self) -> list[tuple[torch.Tensor, torch.Tensor]]:
         """The encoder's and the sigmoid unit's (weight, bias) in bfloat16, rounded once per set of weights."""
         if self._bfloat16 is None:
             self._bfloat16 = [(m.weight.detach().to(torch.bfloat16), m.bias.detach().to(torch.bfloat16))
@@ -123,15 +128,19 @@ class EncoderClassifier(nn.Module):
         is computed once instead of once per iteration (caf-plus's online fine-tuning,
         ``autoencoder.online_frozen_layers``). ``solver="gram"``: the first trained layer steps
         through the samples' Gram matrix (:mod:`~caftrack.classifiers.autoencoder.gram_descent`:
-        the same descent, fewer products; ``autoencoder.tune_solver``).
+        the same descent, fewer products; ``autoencoder.tune_solver``); ``solver="joint"``: the
+        Gram step with the layers above backpropagated by hand
+        (:mod:`~caftrack.classifiers.autoencoder.joint_descent`, which also batches several networks).
         """
         if solver not in TUNE_SOLVERS:
             raise ValueError(f"solver must be one of {', '.join(TUNE_SOLVERS)}, got {solver!r}")
         most = len(self.linears()) - 2  # the code layer (and the sigmoid unit) always learn
         if not 0 <= frozen <= most:
             raise ValueError(f"frozen must be in [0, {most}] encoder layers, got {frozen}")
-        self._bfloat16 = None  # the weights change: confidence() rounds them again
+        self.weights_changed()
         low = precision == "bfloat16"
+        if solver == "joint":
+            return joint_descent([self], [x], [y], iterations, learning_rate, weight_decay, low, frozen, balanced)[0]
         split = 2 * frozen  # each encoder layer is a Linear and its Sigmoid
         fixed, trained = self.encoder[:split], self.encoder[split:]
         if frozen:
@@ -191,10 +200,20 @@ def _negatives(view: FrameView, state: torch.Tensor, count: int, generator: torc
         state, count, generator, s.negative_spread, s.negative_min_shift, s.negative_scale_std)))
 
 
+class AutoencoderResources:
+    """What a tracker's auto-encoder classifiers share: the offline-trained ``networks`` and the
+    queue that batches their fine-tunings (``tuning``; used with ``autoencoder.tune_solver = "joint"``)."""
+
+    def __init__(self, networks: Autoencoders, tuning: JointTuning):
+        self.networks = networks
+        self.tuning = tuning
+
+
 class AutoencoderClassifier(Classifier):
     """The ``gray`` or ``gradient`` classifier of the paper (module docstring)."""
 
-    def __init__(self, name: str, config: CAFConfig, generator: torch.Generator, resources: Autoencoders | None = None):
+    def __init__(self, name: str, config: CAFConfig, generator: torch.Generator,
+                 resources: AutoencoderResources | None = None):
         super().__init__(name, config, generator, resources)
         self.channel = Channel(name)
         self.settings = config.autoencoder
@@ -212,7 +231,7 @@ class AutoencoderClassifier(Classifier):
                           "tune_precision=bfloat16 is emulated and slower than float32 here "
                           "(caf-plus[autoencoder.precision=float32,autoencoder.tune_precision=float32])",
                           RuntimeWarning, stacklevel=2)
-        return Autoencoders(a.weights, tuple(names))
+        return AutoencoderResources(Autoencoders(a.weights, tuple(names)), JointTuning(tuple(names)))
 
     def _fine_tune(self, positives: torch.Tensor, negatives: torch.Tensor, iterations: int, lr: float,
                    frozen: int = 0) -> None:
@@ -220,14 +239,19 @@ class AutoencoderClassifier(Classifier):
         patches = torch.cat([positives, negatives])
         labels = torch.cat([torch.ones(len(positives)), torch.zeros(len(negatives))])
         s = self.settings
-        self.net.fine_tune(channel_features(patches, self.channel), labels, iterations, lr, s.weight_decay,
-                           precision=s.tune_precision, frozen=frozen, solver=s.tune_solver)
+        x = channel_features(patches, self.channel)
+        if s.tune_solver == "joint":  # with the other auto-encoder classifier's, once it has asked too
+            self.resources.tuning.submit(self.channel, self.net, x, labels, iterations, lr, s.weight_decay,
+                                         s.tune_precision == "bfloat16", frozen)
+            return
+        self.net.fine_tune(x, labels, iterations, lr, s.weight_decay, precision=s.tune_precision, frozen=frozen,
+                           solver=s.tune_solver)
 
     def start(self, view, box):
         """III.B: the offline-trained encoder, fine-tuned on the first frame's samples."""
         s = self.settings
         state = box_to_state(box)
-        self.net = EncoderClassifier(self.resources.network(self.channel), self._head)
+        self.net = EncoderClassifier(self.resources.networks.network(self.channel), self._head)
         positives = view.memo(("autoencoder.first_positives", s.init_positives), lambda: warp_patches(
             _gray(view), first_frame_positive_states(state, s.init_positives)))
         negatives = _negatives(view, state, s.init_negatives, self.generator, s)
@@ -238,6 +262,7 @@ class AutoencoderClassifier(Classifier):
 
     def score(self, view, states):
         assert self.net is not None
+        self.resources.tuning.flush()  # a fine-tuning still queued (tune_solver "joint") runs first
         feats = channel_features(_particle_patches(view, states), self.channel)
         return self.net.confidence(feats, self.settings.precision)
 
