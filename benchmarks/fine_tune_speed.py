@@ -22,6 +22,7 @@ import copy
 import sys
 import time
 from pathlib import Path
+from typing import Any, Callable
 
 import numpy as np
 import torch
@@ -42,6 +43,25 @@ from caftrack.tracking.malloc_tuning import keep_frame_buffers  # noqa: E402
 VARIANTS = (("autograd", "float32"), ("autograd", "bfloat16"), ("gram", "float32"), ("gram", "bfloat16"),
             ("joint", "float32"), ("joint", "bfloat16"))
 PAIRS = (("gram", "bfloat16"), ("joint", "bfloat16"), ("gram", "float32"), ("joint", "float32"))
+
+
+def _alternate(variants, make: Callable[[], Any], run: Callable[..., None], rounds: int,
+               per_round: int) -> dict[tuple[str, str], list[float]]:
+    """``rounds`` rounds in which each variant in turn runs ``run(subject, *variant)`` on ``per_round``
+    subjects made by ``make`` (after one warm-up each); each variant's round medians, in ms."""
+    subjects = [make() for _ in range(per_round)]
+    for v in variants:  # warm-up
+        run(make(), *v)
+    medians: dict[tuple[str, str], list[float]] = {v: [] for v in variants}
+    for _ in range(rounds):
+        for v in variants:
+            times = []
+            for subject in subjects:
+                t = time.perf_counter()
+                run(subject, *v)
+                times.append(time.perf_counter() - t)
+            medians[v].append(float(np.median(times)) * 1e3)
+    return medians
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -65,18 +85,7 @@ def main(argv: list[str] | None = None) -> int:
     def tune(net: EncoderClassifier, solver: str, precision: str) -> None:
         net.fine_tune(x, y, args.iterations, 1.0, 2e-3, precision=precision, solver=solver)
 
-    nets = [copy.deepcopy(base) for _ in range(args.per_round)]
-    for v in VARIANTS:  # warm-up
-        tune(copy.deepcopy(base), *v)
-    medians: dict[tuple[str, str], list[float]] = {v: [] for v in VARIANTS}
-    for _ in range(args.rounds):
-        for v in VARIANTS:
-            times = []
-            for net in nets:
-                t = time.perf_counter()
-                tune(net, *v)
-                times.append(time.perf_counter() - t)
-            medians[v].append(float(np.median(times)) * 1e3)
+    medians = _alternate(VARIANTS, lambda: copy.deepcopy(base), tune, args.rounds, args.per_round)
     reference = copy.deepcopy(base)
     tune(reference, *VARIANTS[0])
     print(f"# {args.iterations} iterations on {len(y)} samples, threads={torch.get_num_threads()}, "
@@ -97,18 +106,8 @@ def main(argv: list[str] | None = None) -> int:
         for net, features in zip(pair, (x, x_gradient)):
             net.fine_tune(features, y, args.iterations, 1.0, 2e-3, precision=precision, solver=solver)
 
-    pairs = [(copy.deepcopy(base), copy.deepcopy(base_gradient)) for _ in range(args.per_round)]
-    for v in PAIRS:  # warm-up
-        tune_pair((copy.deepcopy(base), copy.deepcopy(base_gradient)), *v)
-    pair_medians: dict[tuple[str, str], list[float]] = {v: [] for v in PAIRS}
-    for _ in range(args.rounds):
-        for v in PAIRS:
-            times = []
-            for pair in pairs:
-                t = time.perf_counter()
-                tune_pair(pair, *v)
-                times.append(time.perf_counter() - t)
-            pair_medians[v].append(float(np.median(times)) * 1e3)
+    pair_medians = _alternate(PAIRS, lambda: (copy.deepcopy(base), copy.deepcopy(base_gradient)), tune_pair,
+                              args.rounds, args.per_round)
     print("# pair: the gray and the gradient network, the same 121 patches")
     for v in PAIRS:
         r = np.array(pair_medians[v])
