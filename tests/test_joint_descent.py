@@ -93,6 +93,22 @@ def test_in_bfloat16_the_joint_solver_stays_near_float32():
     assert _max_difference(low, gram) < 0.01
 
 
+def test_after_a_joint_fine_tuning_the_forward_pass_uses_the_new_weights():
+    """The descent reads the first layer's bfloat16 copy and changes the weights: the copies are
+    forgotten, so ``confidence`` (every precision) is that of the new weights, as a fresh network
+    with them computes it."""
+    x, y = samples(21, 100)
+    probe = patches(300, 50)
+    net = _network()
+    before = net.confidence(probe, "bfloat16")  # the bfloat16 copies exist now
+    net.fine_tune(x, y, 5, 1.0, 2e-3, precision="bfloat16", solver="joint")
+    fresh = copy.deepcopy(net)
+    fresh.weights_changed()
+    for precision in ("bfloat16", "float32"):
+        assert torch.equal(net.confidence(probe, precision), fresh.confidence(probe, precision))
+    assert float((net.confidence(probe, "bfloat16") - before).abs().max()) > 1e-2
+
+
 def test_the_queue_runs_when_every_channel_has_asked():
     """:class:`JointTuning`: one request waits, the second runs both; a request of a channel already
     queued runs the queue first; flush runs a lone request; the result is the batch's."""

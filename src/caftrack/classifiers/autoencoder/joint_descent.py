@@ -69,8 +69,9 @@ def joint_descent(nets: list[Network], xs: list[torch.Tensor], ys: list[torch.Te
     """``iterations`` steps of full-batch gradient descent of every network ``nets[i]`` (an
     :class:`~caftrack.classifiers.autoencoder.classifier.EncoderClassifier`) on its samples
     ``xs[i]`` (``N x 1024``, the same ``N`` for all) and labels ``ys[i]``, with the encoder's first
-    ``frozen`` layers kept (module docstring). The weights are written in place; returns each
-    network's last loss (before its step), as the other solvers do."""
+    ``frozen`` layers kept (module docstring). The weights are written in place (and each network's
+    rounded copies forgotten); returns each network's last loss (before its step), as the other
+    solvers do."""
     if not nets:
         return []
     if len({tuple(x.shape) for x in xs}) != 1 or len(xs) != len(nets) or len(ys) != len(nets):
@@ -136,6 +137,8 @@ def joint_descent(nets: list[Network], xs: list[torch.Tensor], ys: list[torch.Te
                 for j, layer in enumerate(ls[frozen + 1:]):
                     layer.weight.copy_(weights[j][i])
                     layer.bias.copy_(biases[j][i, 0])
+    for net in nets:
+        net.weights_changed()  # its bfloat16 copies are of the old weights
     return [float(v) for v in loss]
 
 
@@ -180,8 +183,6 @@ class JointTuning:
             r = g[0]
             joint_descent([q.net for q in g], [q.x for q in g], [q.y for q in g], r.iterations, r.learning_rate,
                           r.weight_decay, r.low, r.frozen)
-            for q in g:
-                q.net.weights_changed()
 
 
 __all__ = ["JointTuning", "joint_descent"]
