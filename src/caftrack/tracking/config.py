@@ -749,7 +749,7 @@ PLUS: dict[str, Any] = {
     **PLUS_07,
     # the Gram step with the layers above backpropagated by hand, and the gray and gradient
     # networks' fine-tunings of a frame in one batched pass: the same descent in exact arithmetic
-    # (both networks' fine-tuning 16.6 -> 10.1 ms, 2 threads: benchmarks/fine_tune_speed.py)
+    # (both networks' fine-tuning 16.0 -> 10.3 ms, 2 threads: benchmarks/fine_tune_speed.py)
     "autoencoder.tune_solver": "joint",
 }
 
