@@ -74,7 +74,8 @@ def test_a_batch_of_two_networks_is_each_network_alone():
         tol = 1e-4 if low else 1e-6
         assert _max_difference(a, alone_a) < tol and _max_difference(b, alone_b) < tol
         assert abs(losses[0] - la) < tol and abs(losses[1] - lb) < tol
-        assert _max_difference(a, b) > 1e-3  # two different descents
+        moved_a = joint_descent([copy.deepcopy(alone_a)], [x], [y], 0, 1.0, 2e-3, low)  # 0 steps: a no-op
+        assert moved_a == [0.0] and _max_difference(a, _network()) > 1e-3  # the batch did move a
     with pytest.raises(ValueError, match="one shape"):
         joint_descent([_network(), _network()], [x, x[:10]], [y, y[:10]], 1, 1.0, 2e-3)
 
@@ -126,12 +127,52 @@ def test_the_queue_runs_when_every_channel_has_asked():
     assert _max_difference(c, b) < 1e-6
     q.flush()
     assert _max_difference(a, b) > 1e-3  # a was fine-tuned twice
+    d = _network()
+    q.submit("gray", d, x, y, 5, 1.0, 2e-3, False, 0)
+    q.clear()  # a new target: the request of an old network is dropped
+    q.flush()
+    assert _max_difference(d, start) == 0.0
 
 
-def test_in_a_tracker_both_classifiers_fine_tune_in_one_batch():
+def test_a_failing_group_leaves_the_others_queued(monkeypatch):
+    """Requests of two shapes form two groups; when the first group's descent raises, the second
+    stays queued and runs at the next flush."""
+    import caftrack.classifiers.autoencoder.joint_descent as jd
+
+    x, y = samples(12, 60)
+    q = JointTuning(("gray", "gradient", "third"))
+    a, b = _network(), _network()
+    q.submit("gray", a, x, y, 5, 1.0, 2e-3, False, 0)
+    q.submit("gradient", b, x[:50], y[:50], 5, 1.0, 2e-3, False, 0)
+    real = jd.joint_descent
+
+    def failing(nets, *args):
+        raise RuntimeError("boom")
+
+    monkeypatch.setattr(jd, "joint_descent", failing)
+    with pytest.raises(RuntimeError, match="boom"):
+        q.flush()
+    monkeypatch.setattr(jd, "joint_descent", real)
+    q.flush()
+    assert _max_difference(a, _network()) == 0.0  # its group was the one that failed: dropped
+    assert _max_difference(b, _network()) > 1e-3  # still queued after the failure, run now
+
+
+def test_in_a_tracker_both_classifiers_fine_tune_in_one_batch(monkeypatch):
     """On a synthetic video with fine-tuning on every frame, caf with the joint solver gives the
     boxes caf gives with each network's fine-tuning run alone by the same solver (batched and one
-    by one agree to float32's rounding), and fine-tunes on the same frames."""
+    by one agree to float32's rounding), and fine-tunes on the same frames; the batched tracker's
+    descents take both networks at once, the other's one at a time."""
+    import caftrack.classifiers.autoencoder.joint_descent as jd
+
+    sizes: list[int] = []
+    real = jd.joint_descent
+
+    def counting(nets, *args, **kwargs):
+        sizes.append(len(nets))
+        return real(nets, *args, **kwargs)
+
+    monkeypatch.setattr(jd, "joint_descent", counting)
     video = list(synthetic_frames(12))
     frames, truth = [f for f, _ in video], [b for _, b in video]
     settings = {"autoencoder.tune_solver": "joint", "update.threshold": 1.0, "autoencoder.init_iterations": 5,
@@ -140,11 +181,32 @@ def test_in_a_tracker_both_classifiers_fine_tune_in_one_batch():
     alone = CAFTracker(seed=0, **settings)
     for tuning in alone._resources.values():
         tuning.tuning.channels = frozenset()  # complete at once: each request runs alone
-    runs = []
+    runs, batch_sizes = [], []
     for tr in (batched, alone):
+        sizes.clear()
         tr.init(frames[0], tuple(truth[0]))
         runs.append([tr.update(f) for f in frames[1:]])
+        batch_sizes.append(list(sizes))
+    n_tuned = sum(r.info["updated"] for r in runs[0])
+    assert batch_sizes[0] == [2] * (n_tuned + 1)  # the first frame's and every online fine-tuning
+    assert batch_sizes[1] == [1] * (2 * n_tuned + 2)
     assert [r.info["updated"] for r in runs[0]] == [r.info["updated"] for r in runs[1]]
     assert sum(r.info["updated"] for r in runs[0]) >= 5
     boxes = [np.array([r.box for r in run]) for run in runs]
     assert np.abs(boxes[0] - boxes[1]).max() < 1e-3
+
+
+def test_a_new_target_drops_what_an_interrupted_frame_left_queued():
+    """A request left in a tracker's queue (a frame interrupted between the two classifiers'
+    learning) is dropped when the tracker starts a new target: the old network is never trained."""
+    video = list(synthetic_frames(3))
+    tr = CAFTracker(seed=0, **{"autoencoder.tune_solver": "joint", "autoencoder.init_iterations": 2,
+                               "particles.num_particles": 100})
+    tr.init(video[0][0], video[0][1])
+    (resources,) = tr._resources.values()
+    stale = _network()
+    x, y = samples(12, 60)
+    resources.tuning.submit("gradient", stale, x, y, 5, 1.0, 2e-3, False, 0)
+    tr.init(video[0][0], video[0][1])
+    tr.update(video[1][0])
+    assert _max_difference(stale, _network()) == 0.0

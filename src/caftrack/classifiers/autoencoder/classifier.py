@@ -123,7 +123,8 @@ class EncoderClassifier(nn.Module):
         positives are not outvoted by 100 negatives (otherwise the target's confidence stays far
         below tau = 0.8 and the classifiers are fine-tuned on every frame). ``precision=
         "bfloat16"`` runs the forward and backward matrix products under ``torch.autocast``
-        (weights, gradients and the update stay float32). ``frozen``: the encoder's first
+        (weights, gradients and the update stay float32; the joint solver rounds the products'
+        operands instead, :mod:`~caftrack.classifiers.autoencoder.joint_descent`). ``frozen``: the encoder's first
         ``frozen`` layers keep their weights (no gradient, no weight decay); their output on ``x``
         is computed once instead of once per iteration (caf-plus's online fine-tuning,
         ``autoencoder.online_frozen_layers``). ``solver="gram"``: the first trained layer steps
@@ -220,6 +221,8 @@ class AutoencoderClassifier(Classifier):
         # drawn now, in the order the classifiers are built, so that the generator's sequence
         # does not depend on which classifiers run (caf-gray builds both, runs one)
         self._head = head_init(generator)
+        if resources is not None:  # built for a new target: what an interrupted frame queued is of old networks
+            resources.tuning.clear()
         self.net: EncoderClassifier | None = None
         self.pool: SamplePool | None = None
 

@@ -12,16 +12,17 @@ samples' Gram matrix), with two differences that change no step in exact arithme
   (the DeepLearnToolbox penalty ``c`` on the weights only, as ``torch.optim.SGD`` with weight decay),
   instead of autograd and an optimizer object;
 * the networks are stacked along a batch dimension, so that every product is one ``torch.bmm`` for
-  all of them: half the operations when both classifiers fine-tune.
+  all of them: half the kernel calls (the same arithmetic) when both classifiers fine-tune.
 
 The rounding differs from ``"gram"``'s: with ``precision = "bfloat16"`` every matrix product of the
 encoder's layers takes bfloat16 operands and gives float32 (``torch.autocast`` also keeps the
 activations in bfloat16); the elementwise steps, the sigmoid unit, the Gram matrix and the recursion
-are float32. Tests hold the two solvers to 1e-10 in float64.
+are float32. Tests hold it to autograd's descent to 1e-10 in float64.
 
 :class:`JointTuning` is the queue that lets the classifiers, which learn one after another, have their
 fine-tunings run together: each submits its own, and when every running auto-encoder classifier of
-the tracker has submitted, they run as one batch (leftovers run before a network is next used).
+the tracker has submitted, they run as one batch (leftovers run before a network is next used;
+a tracker's new target clears what an interrupted frame left).
 """
 
 from __future__ import annotations
@@ -172,14 +173,19 @@ class JointTuning:
         if self.channels <= set(self._pending):
             self.flush()
 
-    def flush(self) -> None:
-        """Run every pending fine-tuning: those with the same sample shape and settings in one batch."""
-        groups: dict[tuple, list[_Request]] = {}
-        for r in self._pending.values():
-            key = (tuple(r.x.shape), r.iterations, r.learning_rate, r.weight_decay, r.low, r.frozen)
-            groups.setdefault(key, []).append(r)
+    def clear(self) -> None:
+        """Drop every pending request (a new target: requests left by an interrupted frame are of old networks)."""
         self._pending = {}
-        for g in groups.values():
+
+    def flush(self) -> None:
+        """Run every pending fine-tuning: those with the same sample shape and settings in one batch,
+        each group leaving the queue as it runs (if one raises, the others stay queued)."""
+        groups: dict[tuple, list[str]] = {}
+        for channel, r in self._pending.items():
+            key = (tuple(r.x.shape), r.iterations, r.learning_rate, r.weight_decay, r.low, r.frozen)
+            groups.setdefault(key, []).append(channel)
+        for channels in groups.values():
+            g = [self._pending.pop(c) for c in channels]
             r = g[0]
             joint_descent([q.net for q in g], [q.x for q in g], [q.y for q in g], r.iterations, r.learning_rate,
                           r.weight_decay, r.low, r.frozen)
