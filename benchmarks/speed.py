@@ -15,10 +15,13 @@ the load. The mean counts the fine-tuning frames, which the median hides.
     python benchmarks/speed.py --tracker caf-plus --long 10000      # memory over a long run
 
 ``--vs`` tracks the same frames with each tracker in turn, alternating over ``--rounds`` rounds
-(A B C, A B C, ... on each sequence), and prints each one's median and mean ms per frame per
-sequence, then over all the sequences' frames together the median and the mean ms per frame, the
-mean frame rate (frames / seconds) and its ratio to the first tracker's, as the median over the
-rounds. Compare speeds only as ratios measured in one run: these machines are noisy. ``--long N``
+whose order rotates (A B C, B C A, C A B, ... on each sequence: a machine that speeds up or slows down
+over the run does not favour the tracker that always runs first), and prints each one's median and
+mean ms per frame per sequence, then over all the sequences' frames together the median and the mean
+ms per frame, the mean frame rate (frames / seconds) and its ratio to the first tracker's, as the
+median over the rounds; and the same ratio paired by round (each round's ratio of the two means, the
+median over the rounds), which leaves out what the machine did between rounds. Compare speeds only
+as ratios measured in one run: these machines are noisy. ``--long N``
 tracks a synthetic N-frame video (a textured square drifting over a textured background) and prints the resident memory
 (RSS) every N/10 frames.
 
@@ -111,15 +114,16 @@ def compare(args, sequences) -> None:
     names = [args.tracker] + split_top_level(args.vs)
     total = sum(len(f) - 1 for _, f in sequences)
     print(f"# one-run comparison: {', '.join(s.name for s, _ in sequences)} ({total} timed frames), "
-          f"{args.rounds} rounds, order {' '.join(names)}")
+          f"{args.rounds} rounds, order {' '.join(names)} rotated by one each round")
     header()
     # per tracker and round: the per-frame seconds of all sequences, concatenated
     pooled: dict[str, list[np.ndarray]] = {k: [] for k in names}
     for r in range(args.rounds):
         parts: dict[str, list[np.ndarray]] = {k: [] for k in names}
+        order = names[r % len(names):] + names[:r % len(names)]
         for seq, frames in sequences:
             n = len(frames)
-            for name in names:
+            for name in order:
                 seconds, _, boxes, updates, _ = track_once(name, frames, seq.init_box, args.seed, args.threads)
                 ms = seconds * 1e3
                 parts[name].append(seconds)
@@ -138,6 +142,9 @@ def compare(args, sequences) -> None:
     ratios = ", ".join(f"{n_}: {np.median([s.mean() for s in pooled[n_]]) / base:.2f}x" for n_ in names[1:])
     print(f"(mean-frame-rate ratio of {names[0]} to each: {ratios}; over all frames of all sequences, "
           "median over the rounds)")
+    paired = ", ".join(f"{n_}: {np.median([o.mean() / b.mean() for o, b in zip(pooled[n_], pooled[names[0]])]):.2f}x"
+                       for n_ in names[1:])
+    print(f"(the same, paired by round: each round's ratio, the median over the rounds: {paired})")
 
 
 def long_run(args) -> None:
