@@ -139,6 +139,32 @@ def test_size_calibration_divides_the_networks_sizes_by_its_first_frame_bias():
     assert clf._first_frame_bias(FrameView(f0), b0) == (1.5, 1 / 1.5)
 
 
+def test_report_calibration_divides_the_reported_box_and_leaves_the_tracking_alone():
+    """``siamese.report_calibration``: the first frame's bias (the one size_calibration measures) is
+    kept for the report only (``bias`` stays (1, 1)); a box is reported with its sides divided by it
+    about the same centre. In caf-plus over a synthetic video every reported box has the centre of
+    the box tracked without the setting, to float rounding, and its sides divided by the bias."""
+    (f0, _), (b0, _) = _scene([(100, 90), (106, 93)])
+    measured = _siamese(f0, b0, **{"siamese.size_calibration": True}).bias
+    clf = _siamese(f0, b0, **{"siamese.report_calibration": True})
+    assert clf.bias == (1.0, 1.0) and clf.report_bias == measured != (1.0, 1.0)
+    x, y, w, h = clf.report((10.0, 20.0, 30.0, 40.0))
+    assert (w, h) == pytest.approx((30.0 / measured[0], 40.0 / measured[1]))
+    assert (x + (w - 1) / 2, y + (h - 1) / 2) == pytest.approx((10.0 + 14.5, 20.0 + 19.5))
+    off = _siamese(f0, b0, **{"siamese.report_calibration": False})
+    assert off.report_bias == (1.0, 1.0) and off.report((10.0, 20.0, 30.0, 40.0)) == (10.0, 20.0, 30.0, 40.0)
+    frames, truth = _scene([(100 + 4 * i, 90 + 2 * i) for i in range(6)])
+    runs = []
+    for on in (False, True):
+        tr = make_tracker(f"caf-plus[siamese.report_calibration={str(on).lower()}]", seed=0)
+        tr.init(frames[0], truth[0])
+        runs.append(np.array([tr.update(f).box for f in frames[1:]]))
+    plain, reported = runs
+    centre = lambda b: b[:, :2] + (b[:, 2:] - 1) / 2  # noqa: E731
+    np.testing.assert_allclose(centre(reported), centre(plain), atol=1e-9)
+    np.testing.assert_allclose(reported[:, 2:], plain[:, 2:] / np.array(measured), rtol=1e-9)
+
+
 def test_redetect_finds_the_target_anywhere_in_the_frame():
     (f0, f1), (b0, b1) = _scene([(20, 20), (240, 170)])
     clf = _siamese(f0, b0, **{"siamese.readout": "margin"})  # the preset's: finds on the margin's scale

@@ -78,16 +78,20 @@ def test_plus_preset_values_and_names():
     assert make_tracker("caf-plus-0.5").name == "caf-plus-0.5"
     assert make_tracker("caf-plus-0.5").config == cfg.replace(autoencoder__tune_interval=1,
                                                               window__learn_from_look=False,
-                                                              autoencoder__tune_solver="autograd")
+                                                              autoencoder__tune_solver="autograd",
+                                                              siamese__report_calibration=False)
     documented.update({"autoencoder.tune_interval": 2, "window.learn_from_look": True})  # round 8 (0.6)
     assert PLUS_06 == documented
     assert make_tracker("caf-plus-0.6").name == "caf-plus-0.6"
-    assert make_tracker("caf-plus-0.6").config == cfg.replace(autoencoder__tune_solver="autograd")
+    assert make_tracker("caf-plus-0.6").config == cfg.replace(autoencoder__tune_solver="autograd",
+                                                              siamese__report_calibration=False)
     documented.update({"autoencoder.tune_solver": "gram"})  # round 9 (0.7)
     assert PLUS_07 == documented
     assert make_tracker("caf-plus-0.7").name == "caf-plus-0.7"
-    assert make_tracker("caf-plus-0.7").config == cfg.replace(autoencoder__tune_solver="gram")
-    documented.update({"autoencoder.tune_solver": "joint"})  # round 10 (0.8)
+    assert make_tracker("caf-plus-0.7").config == cfg.replace(autoencoder__tune_solver="gram",
+                                                              siamese__report_calibration=False)
+    documented.update({"autoencoder.tune_solver": "joint",  # round 10 (0.8)
+                       "siamese.report_calibration": True})  # round 11 (0.8)
     assert PLUS == documented
     assert {k: cfg.value(k) for k in documented} == documented
     assert CAFTracker(cfg).name == "caf-plus" and CAFTracker().name == "caf"

@@ -174,3 +174,9 @@ class Classifier:
     def learn(self, view: FrameView, estimate: torch.Tensor, step: LearnStep) -> bool:
         """Learn from the estimate of this frame; return whether the model was fine-tuned."""
         raise NotImplementedError
+
+    def report(self, box: Box) -> Box:
+        """The box the tracker reports for this frame, given its estimate's ``box``: the same box,
+        unless the classifier corrects a box convention of its own (the Siamese one with
+        ``siamese.report_calibration``). Only the report: the tracking state keeps the estimate."""
+        return box

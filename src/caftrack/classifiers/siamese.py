@@ -104,9 +104,13 @@ class SiameseClassifier(Classifier):
         #: NanoTrack's own state, stepped on every frame with ``recovery.local_first`` and never
         #: set from the fusion's estimate (:meth:`track_find`)
         self.track = NanoTrackState.of_box(box)
+        s = self.config.siamese
+        measured = self._first_frame_bias(view, box) if s.size_calibration or s.report_calibration else (1.0, 1.0)
         #: ``siamese.size_calibration``: the network's box on the first frame over the given box,
         #: (w, h); the network's regressed sizes are divided by it (1, 1 without calibration)
-        self.bias = self._first_frame_bias(view, box) if self.config.siamese.size_calibration else (1.0, 1.0)
+        self.bias = measured if s.size_calibration else (1.0, 1.0)
+        #: ``siamese.report_calibration``: the same bias, by which the reported box's sides are divided
+        self.report_bias = measured if s.report_calibration else (1.0, 1.0)
 
     def _first_frame_bias(self, view: FrameView, box) -> tuple[float, float]:
         """The box the network regresses at the first box's centre, on the first frame searched
@@ -120,6 +124,18 @@ class SiameseClassifier(Classifier):
             return (1.0, 1.0)
         bias = np.clip(found[2:] / np.array([w, h]), 1 / BIAS_CLIP, BIAS_CLIP)
         return (float(bias[0]), float(bias[1]))
+
+    def report(self, box):
+        """``siamese.report_calibration``: the box with its width and height divided by the first
+        frame's bias, about its centre (``x + (w - 1) / 2``, caftrack's convention, so the centre
+        is the estimate's to the last bit and every centre error, P@20, is unchanged)."""
+        bw, bh = self.report_bias
+        if (bw, bh) == (1.0, 1.0):
+            return box
+        x, y, w, h = (float(v) for v in box)
+        cx, cy = x + (w - 1) / 2, y + (h - 1) / 2
+        w, h = w / bw, h / bh
+        return (cx - (w - 1) / 2, cy - (h - 1) / 2, w, h)
 
     def _calibrated(self, boxes: np.ndarray) -> np.ndarray:
         """Regressed boxes ``(N, 4)`` (x, y, w, h) with their sizes divided by the first frame's

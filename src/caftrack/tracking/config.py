@@ -443,6 +443,10 @@ class SiameseConfig(Section):
     #: its bias on this target, measured once on the first frame: the box it regresses at the given
     #: box's centre over the given box, per side, clipped to [1/1.5, 1.5]
     size_calibration: bool = setting(False)
+    #: caf-plus (0.8, lever 14): the box the tracker *reports* has its width and height divided by
+    #: that first-frame bias, about the same centre; the tracking state (and so every centre, the
+    #: search, the particles, the seeds) is left as the network sees it
+    report_calibration: bool = setting(False)
     # NanoTrack's post-processing that picks its box: cv2.TrackerNano's values
     window_influence: float = setting(0.455, 0.0, 1.0)
     penalty_k: float = setting(0.055, 0.0, 10.0)
@@ -743,14 +747,18 @@ PLUS_07: dict[str, Any] = {
     "autoencoder.tune_solver": "gram",
 }
 
-#: the caf-plus preset: CAFConfig.plus() = CAFConfig().replace(**PLUS): 0.7's and round 10 of
-#: docs/caf-plus.md (a speed setting, tied with 0.7 on both splits)
+#: the caf-plus preset: CAFConfig.plus() = CAFConfig().replace(**PLUS): 0.7's and rounds 10 and 11 of
+#: docs/caf-plus.md (a speed setting, tied with 0.7 on both splits, and the reported box's calibration)
 PLUS: dict[str, Any] = {
     **PLUS_07,
     # the Gram step with the layers above backpropagated by hand, and the gray and gradient
     # networks' fine-tunings of a frame in one batched pass: the same descent in exact arithmetic
     # (both networks' fine-tuning 16.0 -> 10.3 ms, 2 threads: benchmarks/fine_tune_speed.py)
     "autoencoder.tune_solver": "joint",
+    # the reported box's size over the network's first-frame bias on this target (the network's box
+    # convention is not OTB's: its box at the given box's centre over the given box), the tracking
+    # untouched: tuning split +0.012 AUC with every centre (so P@20) unchanged, validation +0.003
+    "siamese.report_calibration": True,
 }
 
 #: caftrack 0.1's caf-plus (registry name ``caf-plus-0.1``): M = 4 without the Siamese classifier,

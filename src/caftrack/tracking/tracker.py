@@ -186,7 +186,10 @@ class CAFTracker(Tracker):
         clock.lap("learn")
         info: dict[str, object] = {f"weight_{n}": float(w) for n, w in zip(self.classifier_names, weights)}
         info.update(updated=updated, lost=self._recovery.lost, timings=clock.total())
-        return TrackResult(box=state_to_box(estimate), confidence=confidence, info=info)
+        box = state_to_box(estimate)
+        for c in running:  # the reported box (siamese.report_calibration); the state keeps the estimate
+            box = c.report(box)
+        return TrackResult(box=box, confidence=confidence, info=info)
 
     def _likelihood_gate(self) -> tuple[int | None, float]:
         """The classifier whose confidence multiplies Eq. (8) in the likelihood, and its power:
