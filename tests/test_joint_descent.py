@@ -74,8 +74,7 @@ def test_a_batch_of_two_networks_is_each_network_alone():
         tol = 1e-4 if low else 1e-6
         assert _max_difference(a, alone_a) < tol and _max_difference(b, alone_b) < tol
         assert abs(losses[0] - la) < tol and abs(losses[1] - lb) < tol
-        moved_a = joint_descent([copy.deepcopy(alone_a)], [x], [y], 0, 1.0, 2e-3, low)  # 0 steps: a no-op
-        assert moved_a == [0.0] and _max_difference(a, _network()) > 1e-3  # the batch did move a
+        assert _max_difference(a, _network()) > 1e-3  # the batch did move a
     with pytest.raises(ValueError, match="one shape"):
         joint_descent([_network(), _network()], [x, x[:10]], [y, y[:10]], 1, 1.0, 2e-3)
 

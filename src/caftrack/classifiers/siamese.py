@@ -59,6 +59,16 @@ HALF = 0.5
 BIAS_CLIP = 1.5
 
 
+def _sides_divided(boxes: np.ndarray, factors: tuple[float, float]) -> np.ndarray:
+    """``(N, 4)`` boxes (x, y, w, h) with w and h divided by ``factors`` about the same centres
+    (x moves by half the change of w, whichever centre convention, x + w/2 or x + (w-1)/2)."""
+    out = boxes.copy()
+    out[:, 2] = boxes[:, 2] / factors[0]
+    out[:, 3] = boxes[:, 3] / factors[1]
+    out[:, :2] = boxes[:, :2] + (boxes[:, 2:] - out[:, 2:]) / 2
+    return out
+
+
 def _overlap(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """IoU of ``(N, 4)`` boxes ``a`` and ``b`` (x, y, w, h; continuous); 0 where ``b`` is NaN."""
     x1 = np.maximum(a[:, 0], b[:, 0])
@@ -127,27 +137,15 @@ class SiameseClassifier(Classifier):
 
     def report(self, box):
         """``siamese.report_calibration``: the box with its width and height divided by the first
-        frame's bias, about its centre (``x + (w - 1) / 2``, caftrack's convention, so the centre
-        is the estimate's to the last bit and every centre error, P@20, is unchanged)."""
-        bw, bh = self.report_bias
-        if (bw, bh) == (1.0, 1.0):
+        frame's bias about its centre, so every centre error (P@20) is the estimate's, to float rounding."""
+        if self.report_bias == (1.0, 1.0):
             return box
-        x, y, w, h = (float(v) for v in box)
-        cx, cy = x + (w - 1) / 2, y + (h - 1) / 2
-        w, h = w / bw, h / bh
-        return (cx - (w - 1) / 2, cy - (h - 1) / 2, w, h)
+        return tuple(float(v) for v in _sides_divided(np.array([box], dtype=np.float64), self.report_bias)[0])
 
     def _calibrated(self, boxes: np.ndarray) -> np.ndarray:
         """Regressed boxes ``(N, 4)`` (x, y, w, h) with their sizes divided by the first frame's
         bias about their centres (the boxes themselves without ``siamese.size_calibration``)."""
-        if self.bias == (1.0, 1.0):
-            return boxes
-        out = boxes.copy()
-        cx, cy = boxes[:, 0] + boxes[:, 2] / 2, boxes[:, 1] + boxes[:, 3] / 2
-        out[:, 2] = boxes[:, 2] / self.bias[0]
-        out[:, 3] = boxes[:, 3] / self.bias[1]
-        out[:, 0], out[:, 1] = cx - out[:, 2] / 2, cy - out[:, 3] / 2
-        return out
+        return boxes if self.bias == (1.0, 1.0) else _sides_divided(boxes, self.bias)
 
     def _search(self, view: FrameView, center: tuple[float, float], size: tuple[float, float]) -> SearchOutput:
         return self.net.search(_bgr(view), (center[0] + HALF, center[1] + HALF), size, self.template)

@@ -34,7 +34,7 @@ from .features import channel_features, to_gray
 from .gram_descent import gram_descent
 from .joint_descent import JointTuning, joint_descent
 from .network import LAYERS, DeepAutoEncoder
-from .samples import SamplePool, first_frame_positive_states, negative_states
+from .samples import SamplePool, class_weights, first_frame_positive_states, negative_states
 from .sgd import weight_decay_sgd
 from .weights import Autoencoders
 
@@ -148,12 +148,7 @@ class EncoderClassifier(nn.Module):
             with torch.no_grad(), torch.autocast("cpu", dtype=torch.bfloat16, enabled=low):
                 x = fixed(x)
         y = y.to(self.head.weight.dtype if solver == "gram" else x.dtype)
-        if balanced:
-            n_pos = float(y.sum())
-            n_neg = float(len(y)) - n_pos
-            w = torch.where(y > 0.5, len(y) / (2 * max(n_pos, 1.0)), len(y) / (2 * max(n_neg, 1.0)))
-        else:
-            w = torch.ones_like(y)
+        w = class_weights(y, balanced)
 
         def loss_of(code: torch.Tensor) -> torch.Tensor:
             # the sigmoid unit and the loss in float32: bfloat16 rounds a confidence near 1 by 0.004

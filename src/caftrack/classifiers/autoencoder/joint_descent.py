@@ -33,6 +33,8 @@ from typing import Protocol
 import torch
 from torch import nn
 
+from .samples import class_weights
+
 
 class Network(Protocol):
     """What the descent needs of an :class:`~caftrack.classifiers.autoencoder.classifier.EncoderClassifier`."""
@@ -52,16 +54,6 @@ def _bmm(a: torch.Tensor, b: torch.Tensor, low: bool) -> torch.Tensor:
     if low:
         return torch.bmm(a.to(torch.bfloat16), b.to(torch.bfloat16)).to(a.dtype)
     return torch.bmm(a, b)
-
-
-def _class_weights(y: torch.Tensor, balanced: bool) -> torch.Tensor:
-    """Each sample's weight in the loss: half of it to each class when ``balanced`` (as
-    :meth:`EncoderClassifier.fine_tune <caftrack.classifiers.autoencoder.classifier.EncoderClassifier.fine_tune>`)."""
-    if not balanced:
-        return torch.ones_like(y)
-    n_pos = float(y.sum())
-    n_neg = float(len(y)) - n_pos
-    return torch.where(y > 0.5, len(y) / (2 * max(n_pos, 1.0)), len(y) / (2 * max(n_neg, 1.0)))
 
 
 def joint_descent(nets: list[Network], xs: list[torch.Tensor], ys: list[torch.Tensor], iterations: int,
@@ -90,7 +82,7 @@ def joint_descent(nets: list[Network], xs: list[torch.Tensor], ys: list[torch.Te
         x = torch.stack(inputs)  # k x N x d
         n = x.shape[1]
         y = torch.stack([v.to(dtype) for v in ys])[:, :, None]  # k x N x 1
-        w = torch.stack([_class_weights(v.to(dtype), balanced) for v in ys])[:, :, None]
+        w = torch.stack([class_weights(v.to(dtype), balanced) for v in ys])[:, :, None]
 
         def stacked(i: int, name: str) -> torch.Tensor:
             return torch.stack([getattr(ls[i], name).detach() for ls in layers]).clone()

@@ -20,6 +20,16 @@ import torch
 from ...tracking.warping import warp_patches
 
 
+def class_weights(labels: torch.Tensor, balanced: bool = True) -> torch.Tensor:
+    """Each sample's weight in the fine-tuning's loss (gap, docs/deviations.md): with ``balanced``
+    each class gets half of the loss, so that 10 positives are not outvoted by 100 negatives; else 1 each."""
+    if not balanced:
+        return torch.ones_like(labels)
+    n_pos = float(labels.sum())
+    n_neg = float(len(labels)) - n_pos
+    return torch.where(labels > 0.5, len(labels) / (2 * max(n_pos, 1.0)), len(labels) / (2 * max(n_neg, 1.0)))
+
+
 def first_frame_positive_states(state: torch.Tensor, count: int = 10) -> torch.Tensor:
     """The target state, its 3x3 one-pixel shifts, then the target repeated up to ``count`` rows."""
     rows = []
