@@ -145,6 +145,8 @@ class JobResult:
     times: str | None = None
     log: str | None = None
     threads: int | None = None
+    #: the settings the tracker resolved on the machine that ran the job (``settings_in_force``)
+    settings: dict[str, str] | None = None
 
     @classmethod
     def failure(cls, job: Job, tb: str) -> "JobResult":
@@ -207,6 +209,7 @@ def run_job(job: Job) -> JobResult:
             log=(format_track_log(run.rows, run.classifier_names)
                  if (job.wants_log() or run.has_fusion_weights) else None),
             threads=_torch_threads(),
+            settings=run.settings or None,
         )
     except Exception:  # noqa: BLE001 - recorded, the run goes on
         return JobResult.failure(job, traceback.format_exc())
@@ -240,7 +243,8 @@ def _store(job: Job, result: JobResult) -> None:
     fp = job.fingerprint or fingerprint_of(job.tracker, job.sequence, job.seed)
     write_record(files.record, dict(fp), digests,
                  {"frames": result.frames, "seconds": round(result.seconds, 6), "threads": result.threads,
-                  "finished": time.strftime("%Y-%m-%dT%H:%M:%S")})
+                  "finished": time.strftime("%Y-%m-%dT%H:%M:%S"),
+                  **({"settings_in_force": result.settings} if result.settings else {})})
     atomic_write_text(paths[-1], texts[paths[-1]], mkdir=True)
     if files.error.exists():
         files.error.unlink()

@@ -55,6 +55,9 @@ class RunResult:
     outputs: dict[str, Path] = field(default_factory=dict)
     #: the tracker's classifier names: the fusion-weight columns of its log
     classifier_names: tuple[str, ...] = ()
+    #: settings the tracker resolved for this machine (``Tracker.settings_in_force``), e.g.
+    #: ``{"autoencoder.precision": "float32"}`` where the preset says "auto"
+    settings: dict[str, str] = field(default_factory=dict)
     @property
     def has_fusion_weights(self) -> bool:
         """Whether the tracker reported a fusion weight (``info["weight_<name>"]``) on some frame."""
@@ -80,6 +83,18 @@ class RunResult:
         total = float(np.nansum(self.seconds))
         return self.n_frames / total if total > 0 else float("nan")
 
+    @property
+    def init_seconds(self) -> float:
+        """Seconds of the tracker's ``init`` (the first frame: first-frame training included)."""
+        return float(self.seconds[0]) if self.rows else float("nan")
+
+    @property
+    def update_fps(self) -> float:
+        """Frames per second over the frames after the first (every ``update``, fine-tuning and
+        recovery frames included; the ``init`` left out: :attr:`init_seconds`)."""
+        total = float(np.nansum(self.seconds[1:]))
+        return (self.n_frames - 1) / total if total > 0 else float("nan")
+
     def ious(self) -> np.ndarray | None:
         """Per-frame IoU with the ground truth (OTB inclusive-pixel rule), ``nan`` where the
         ground-truth row is invalid (:func:`caftrack.foundation.boxes.valid_ground_truth`, the scorer's rule:
@@ -101,8 +116,12 @@ class RunResult:
         return float(v.mean()) if len(v) else float("nan")
 
     def summary(self) -> str:
-        """One line: name, frames tracked, mean frames/s, mean IoU if the ground truth is known."""
-        parts = [f"{self.name}: {self.n_frames} frames", f"{self.mean_fps:.2f} frames/s"]
+        """One line: name, frames tracked, the ``init``'s time apart from the frame rate of the
+        frames after it, the settings resolved for this machine, mean IoU if the ground truth is known."""
+        parts = [f"{self.name}: {self.n_frames} frames", f"init {1e3 * self.init_seconds:.0f} ms"]
+        if self.n_frames > 1:
+            parts.append(f"{self.update_fps:.1f} frames/s after it")
+        parts += [f"{k}={v}" for k, v in self.settings.items()]
         miou = self.mean_iou
         if miou is not None:
             parts.append(f"mean IoU {miou:.3f}")
@@ -171,6 +190,7 @@ def run_tracker(
     check_distinct({"results file": results_path, "log": log_path, "video": video_path}, _inputs(source))
     names = tuple(getattr(tracker, "classifier_names", ()))
     result.classifier_names = names
+    result.settings = dict(getattr(tracker, "settings_in_force", lambda: {})())
     outputs = _open_outputs(results_path, log_path, names)
     video = None
     try:

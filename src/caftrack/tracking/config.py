@@ -52,6 +52,9 @@ from ..foundation.seeds import check_seed
 Precision = Literal["float32", "bfloat16"]
 #: the precisions of the classifiers' matrix products (and of training, ``TrainConfig.precision``)
 PRECISIONS: tuple[str, ...] = ("float32", "bfloat16")
+#: the tracker's precisions: those, or "auto" = bfloat16 where the CPU multiplies it in hardware
+#: (AVX-512-BF16, AMX) and float32 elsewhere (:func:`caftrack.foundation.cpu.resolve_precision`)
+TRACK_PRECISIONS: tuple[str, ...] = (*PRECISIONS, "auto")
 #: how the auto-encoders' fine-tuning steps (``autoencoder.tune_solver``): every layer through
 #: autograd, the first trained layer through the samples' Gram matrix, or that with the layers
 #: above backpropagated by hand and both networks in one batch
@@ -83,12 +86,13 @@ def register_classifier(name: str, target: Any) -> None:
 
 def setting(default: Any, lo: float | None = None, hi: float | None = None, *, lo_open: bool = False,
             kind: type | None = None, choices: tuple[str, ...] | None = None, length: int | None = None,
-            zero_or_at_least: float | None = None) -> Any:
+            zero_or_at_least: float | None = None, items: type = float) -> Any:
     """A settings field: its default, its type (``kind``; default: the default's type) and its
     range: ``[lo, hi]`` (``lo_open``: ``(lo, hi]``), one of ``choices``, a tuple of ``length``
-    values each in the range, or ``zero_or_at_least``: 0 or at least that value."""
+    values each in the range (numbers, or with ``items=str`` names), or ``zero_or_at_least``: 0 or
+    at least that value."""
     meta = {"lo": lo, "hi": hi, "lo_open": lo_open, "kind": kind, "choices": choices, "length": length,
-            "zero_or_at_least": zero_or_at_least}
+            "zero_or_at_least": zero_or_at_least, "items": items}
     return field(default=default, metadata=meta)
 
 
@@ -144,6 +148,11 @@ def _coerce(section: str, f: Field, value: Any) -> Any:
             raise ConfigError(f"{where} takes a tuple, got {value!r}")
         if meta.get("length") is not None and len(value) != meta["length"]:
             raise ConfigError(f"{where} takes {meta['length']} values, got {len(value)}")
+        if meta.get("items") is str:
+            for i, v in enumerate(value):
+                if not isinstance(v, str):
+                    raise ConfigError(f"{where}[{i}] takes a name, got {v!r}")
+            return tuple(value)
         return tuple(_check_number(f"{where}[{i}]", v, float, meta) for i, v in enumerate(value))
     return _check_number(where, value, kind, meta)
 
@@ -245,8 +254,20 @@ class FusionConfig(Section):
     #: online have likely learned the background, and the one that never learns (the Siamese
     #: network, first-frame template) referees until the signal recovers
     gate_while_lost: bool = setting(False)
+    #: caf-plus 0.9 (a speed setting, **gap**: the paper scores every particle with every
+    #: classifier): a cascade. The classifiers named here (the auto-encoders, whose forward pass
+    #: over 300 particles was most of a frame on an AVX2 CPU) score only the ``cascade_keep``
+    #: particles that the other classifiers' fused confidence (Eq. 1-5 and 8 over them alone) ranks
+    #: best; every other particle gets confidence 0 from them. () = every classifier scores every
+    #: particle (the paper). At least Eq. (1)-(2)'s top_fraction x N particles are scored.
+    cascade: tuple[str, ...] = setting((), kind=tuple, items=str)
+    cascade_keep: int = setting(0, 0, 100_000)
 
     def check(self) -> None:
+        if self.cascade and self.cascade_keep < 2:
+            raise ConfigError("fusion.cascade needs fusion.cascade_keep >= 2 particles to score")
+        if len(set(self.cascade)) != len(self.cascade):
+            raise ConfigError(f"fusion.cascade names a classifier twice: {self.cascade}")
         if self.gate_while_lost and not self.signal:
             raise ConfigError("fusion.gate_while_lost needs fusion.signal (the classifier that gates)")
         if self.rule == "fixed" and not sum(self.weights) > 0:
@@ -286,12 +307,13 @@ class AutoencoderConfig(Section):
     KEY = "autoencoder"
     weights: str | None = setting(None, kind=str)  # a weights .safetensors; None = the shipped weights
     #: precision of the forward passes over the particles: "float32" (exact) or "bfloat16"
-    #: (torch.autocast; fine-tuning follows ``tune_precision``). docs/caf-plus.md has its accuracy.
-    precision: str = setting("float32", choices=PRECISIONS)
+    #: (torch.autocast; fine-tuning follows ``tune_precision``) or "auto" (bfloat16 where the CPU
+    #: has bfloat16 units, float32 elsewhere: caf-plus 0.9). docs/caf-plus.md has its accuracy.
+    precision: str = setting("float32", choices=TRACK_PRECISIONS)
     #: precision of the fine-tuning's matrix products (first frame and online): "float32" or
     #: "bfloat16" (torch.autocast; float32 weights, gradients and loss, as ``caftrack train
     #: --precision bfloat16``). docs/caf-plus.md "Speed" has its accuracy.
-    tune_precision: str = setting("float32", choices=PRECISIONS)
+    tune_precision: str = setting("float32", choices=TRACK_PRECISIONS)
     #: how the fine-tuning's gradient descent is computed: "autograd" (every layer's step through
     #: autograd, the paper's loop as caftrack always ran it) or "gram" (the first layer that learns
     #: steps through the samples' Gram matrix: the same descent in exact arithmetic with two large
@@ -563,6 +585,14 @@ class CAFConfig(Section):
         if round(n_top) < 2:
             raise ConfigError(f"fusion.top_fraction x particles.num_particles must be at least 2 particles "
                               f"(Eq. 2 divides by n - 1), got {n_top:g}")
+        if self.fusion.cascade:
+            for name in self.fusion.cascade:
+                if name not in self.classifiers:
+                    raise ConfigError(f"fusion.cascade names {name!r}, not one of the classifiers {self.classifiers}")
+            if set(self.fusion.cascade) >= set(self.classifiers):
+                raise ConfigError("fusion.cascade must leave at least one classifier to rank the particles")
+            if self.fusion.rule != "adaptive":
+                raise ConfigError("fusion.cascade ranks particles by Eq. (1)-(5): it needs fusion.rule=adaptive")
         if self.dcf.seed_fraction > 0 and "dcf" not in self.classifiers:
             raise ConfigError("dcf.seed_fraction > 0 seeds particles at the correlation filter's peak: "
                               "add 'dcf' to classifiers")

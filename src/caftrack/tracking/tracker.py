@@ -29,10 +29,11 @@ import torch
 from ..classifiers.base import Classifier, FrameView, LearnStep, Refiner
 from ..classifiers.scale_filter import ScaleEstimator
 from ..foundation.boxes import Box, validate_box
+from ..foundation.cpu import resolve_precision
 from ..foundation.errors import CaftrackError, ConfigError, FrameError
 from ..foundation.interface import Tracker, TrackResult, check_frame
 from .config import CLASSIFIERS, FUSION_MODES, PLUS_01, PLUS_02, PLUS_03, PLUS_05, PLUS_06, PLUS_07, CAFConfig
-from .fusion import fuse, fusion_weights, gated
+from .fusion import fuse, fusion_weights, gated, top_count
 from .malloc_tuning import keep_frame_buffers
 from .motion import MotionModel
 from .particle_filter import ParticleFilter
@@ -113,6 +114,20 @@ class CAFTracker(Tracker):
         self._signal = self.classifier_names.index(signal) if signal else None
         self._frame_shape: tuple[int, int] | None = None
 
+    def settings_in_force(self) -> dict[str, str]:
+        """The settings this machine resolved: ``autoencoder.precision`` and ``tune_precision``
+        when the config says "auto" (bfloat16 with bfloat16 units, else float32), as
+        ``"float32 (auto)"``; empty when nothing is resolved (shown in ``caftrack track``'s summary
+        and in each benchmark job's record)."""
+        out: dict[str, str] = {}
+        a = self.config.autoencoder
+        if not any(n in ("gray", "gradient") for n in self.classifier_names):
+            return out
+        for key, value in (("autoencoder.precision", a.precision), ("autoencoder.tune_precision", a.tune_precision)):
+            if value == "auto":
+                out[key] = f"{resolve_precision(value)} (auto)"
+        return out
+
     def _view(self, frame: np.ndarray, number: int) -> FrameView:
         check_frame(frame)
         shape = (int(frame.shape[0]), int(frame.shape[1]))
@@ -155,14 +170,10 @@ class CAFTracker(Tracker):
         view = self._view(frame, self._frames)
         previous = self._estimate
         running = [self._classifiers[i] for i in self._running]
-        proposals = self._look(view, previous, running)
-        clock.lap("look")
+        proposals = self._look(view, previous, running, clock)
         states = self._motion.propagate(self._pf, previous, proposals)  # importance sampling (III.C)
         clock.lap("propagate")
-        conf = torch.zeros((len(self._classifiers), states.shape[0]))
-        for i in self._running:
-            conf[i] = self._classifiers[i].score(view, states)
-            clock.lap(f"score_{self.classifier_names[i]}")
+        conf = self._score(view, states, clock)
         weights = fusion_weights(self.config.fusion, states, conf)  # Eq. (1)-(5)
         fused = fuse(conf, weights)  # Eq. (8); tau is on its max (III.C)
         referee, power = self._likelihood_gate()
@@ -191,6 +202,31 @@ class CAFTracker(Tracker):
             box = c.report(box)
         return TrackResult(box=box, confidence=confidence, info=info)
 
+    def _score(self, view: FrameView, states: torch.Tensor, clock: _Stopwatch) -> torch.Tensor:
+        """``(M, N)`` confidences: every running classifier on every particle (III.B), or with
+        ``fusion.cascade`` the classifiers named there only on the ``cascade_keep`` particles that
+        the others' fused confidence (Eq. 1-5, 8 over them alone) ranks best, 0 on the rest."""
+        f = self.config.fusion
+        conf = torch.zeros((len(self._classifiers), states.shape[0]))
+        later = [i for i in self._running if self.classifier_names[i] in f.cascade]
+        first = [i for i in self._running if i not in later]
+        n = states.shape[0]
+        keep_count = max(f.cascade_keep, top_count(n, f.top_fraction))  # Eq. (1)-(2) rank scored particles
+        if not first or keep_count >= n:
+            first, later = self._running, []
+        for i in first:
+            conf[i] = self._classifiers[i].score(view, states)
+            clock.lap(f"score_{self.classifier_names[i]}")
+        if later:
+            ranked = fuse(conf[first], fusion_weights(f, states, conf[first]))
+            keep = torch.topk(ranked, keep_count, sorted=False).indices.sort().values
+            kept = states[keep]
+            clock.lap("cascade")
+            for i in later:
+                conf[i, keep] = self._classifiers[i].score(view, kept)
+                clock.lap(f"score_{self.classifier_names[i]}")
+        return conf
+
     def _likelihood_gate(self) -> tuple[int | None, float]:
         """The classifier whose confidence multiplies Eq. (8) in the likelihood, and its power:
         ``fusion.gate`` always (power = its presence with ``gate_by_presence``), the signal
@@ -202,14 +238,25 @@ class CAFTracker(Tracker):
             return self._gate, 1.0
         return self._gate, float(min(max(self._classifiers[self._gate].presence, 0.0), 1.0))
 
-    def _look(self, view: FrameView, previous: torch.Tensor, running: list[Classifier]) -> list:
+    def _look(self, view: FrameView, previous: torch.Tensor, running: list[Classifier],
+              clock: _Stopwatch | None = None) -> list:
         """The prediction (moved to a whole-frame find while the target is lost), then every
-        classifier's look around it: the proposals to seed particles at."""
+        classifier's look around it: the proposals to seed particles at (``clock``: the stages
+        ``recovery`` and ``look_<classifier>``)."""
         view.prediction = self._motion.predict(previous)
         find = self._recovery.search(view, running, previous)
         if find is not None:
             view.prediction = self._motion.relocate(view.prediction, find)
-        return [p for c in running if (p := c.look(view)) is not None] + ([find] if find else [])
+        if clock is not None:
+            clock.lap("recovery")
+        proposals = []
+        for c in running:
+            p = c.look(view)
+            if p is not None:
+                proposals.append(p)
+            if clock is not None:
+                clock.lap(f"look_{c.name}")
+        return proposals + ([find] if find else [])
 
     def _vouched(self, conf: torch.Tensor, best: int, referee: int | None) -> bool:
         """``update.learn_when_vouched``: while the target is lost and ``referee`` (this frame's

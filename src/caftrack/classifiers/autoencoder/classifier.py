@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import copy
 import math
-import warnings
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -26,6 +25,7 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
+from ...foundation.cpu import bfloat16_is_native, capped_below_bfloat16, resolve_precision, warn_once
 from ...tracking.config import TUNE_SOLVERS
 from ...tracking.warping import box_to_state, warp_patches
 from ..base import Classifier, FrameView, LearnStep
@@ -43,14 +43,6 @@ if TYPE_CHECKING:
 
 #: width of the encoder's code, the sigmoid unit's input (Fig. 2)
 CODE_WIDTH = LAYERS[len(LAYERS) // 2]
-
-
-def bfloat16_is_native() -> bool:
-    """Whether this CPU multiplies bfloat16 matrices in hardware (AVX-512-BF16 or AMX): there
-    ``precision="bfloat16"`` is faster than float32; elsewhere it is emulated, and slower."""
-    cpu = torch.cpu
-    checks = ("_is_avx512_bf16_supported", "_is_amx_tile_supported")
-    return any(bool(getattr(cpu, name, lambda: False)()) for name in checks)
 
 
 def head_init(generator: torch.Generator | None, width: int = CODE_WIDTH) -> torch.Tensor:
@@ -189,6 +181,15 @@ def _particle_patches(view: FrameView, states: torch.Tensor) -> torch.Tensor:
     return cached[1]
 
 
+def _best_patch(view: FrameView, states: torch.Tensor, best: int) -> torch.Tensor:
+    """The patch of particle ``best`` of ``states``: from this frame's warp when it was of these
+    states, else warped alone (a cascade scored a subset; the same numbers: the warp is per particle)."""
+    cached = view.memo("autoencoder.patches", lambda: [None, None])
+    if cached[0] is states:
+        return cached[1][best]
+    return view.memo(("autoencoder.best_patch", best), lambda: warp_patches(_gray(view), states[best:best + 1])[0])
+
+
 def _negatives(view: FrameView, state: torch.Tensor, count: int, generator: torch.Generator, s) -> torch.Tensor:
     """``count`` negative patches around ``state`` (III.C), drawn once per frame for both classifiers."""
     key = ("autoencoder.negatives", tuple(state.tolist()), count)
@@ -213,6 +214,9 @@ class AutoencoderClassifier(Classifier):
         super().__init__(name, config, generator, resources)
         self.channel = Channel(name)
         self.settings = config.autoencoder
+        #: ``autoencoder.precision`` / ``tune_precision`` with "auto" resolved for this CPU
+        self.precision = resolve_precision(self.settings.precision)
+        self.tune_precision = resolve_precision(self.settings.tune_precision)
         # drawn now, in the order the classifiers are built, so that the generator's sequence
         # does not depend on which classifiers run (caf-gray builds both, runs one)
         self._head = head_init(generator)
@@ -224,11 +228,10 @@ class AutoencoderClassifier(Classifier):
     @classmethod
     def load(cls, config, names):
         a = config.autoencoder
-        if "bfloat16" in (a.precision, a.tune_precision) and not bfloat16_is_native():
-            warnings.warn("this CPU has no bfloat16 units (AVX-512-BF16, AMX): autoencoder.precision / "
-                          "tune_precision=bfloat16 is emulated and slower than float32 here "
-                          "(caf-plus[autoencoder.precision=float32,autoencoder.tune_precision=float32])",
-                          RuntimeWarning, stacklevel=2)
+        if "bfloat16" in (a.precision, a.tune_precision) and not bfloat16_is_native():  # forced, not "auto"
+            why = capped_below_bfloat16() or "this CPU has no bfloat16 units (AVX-512-BF16, AMX)"
+            warn_once("bfloat16-emulated", f"bfloat16 is emulated here ({why}) and slower than float32: "
+                      "autoencoder.precision=auto and tune_precision=auto choose float32")
         return AutoencoderResources(Autoencoders(a.weights, tuple(names)), JointTuning(tuple(names)))
 
     def _fine_tune(self, positives: torch.Tensor, negatives: torch.Tensor, iterations: int, lr: float,
@@ -240,9 +243,9 @@ class AutoencoderClassifier(Classifier):
         x = channel_features(patches, self.channel)
         if s.tune_solver == "joint":  # with the other auto-encoder classifier's, once it has asked too
             self.resources.tuning.submit(self.channel, self.net, x, labels, iterations, lr, s.weight_decay,
-                                         s.tune_precision == "bfloat16", frozen)
+                                         self.tune_precision == "bfloat16", frozen)
             return
-        self.net.fine_tune(x, labels, iterations, lr, s.weight_decay, precision=s.tune_precision, frozen=frozen,
+        self.net.fine_tune(x, labels, iterations, lr, s.weight_decay, precision=self.tune_precision, frozen=frozen,
                            solver=s.tune_solver)
 
     def start(self, view, box):
@@ -262,7 +265,7 @@ class AutoencoderClassifier(Classifier):
         assert self.net is not None
         self.resources.tuning.flush()  # a fine-tuning still queued (tune_solver "joint") runs first
         feats = channel_features(_particle_patches(view, states), self.channel)
-        return self.net.confidence(feats, self.settings.precision)
+        return self.net.confidence(feats, self.precision)
 
     def learn(self, view, estimate, step: LearnStep) -> bool:
         """III.C: the estimate's patch joins the positives; below tau, fine-tune on them and new
@@ -270,7 +273,7 @@ class AutoencoderClassifier(Classifier):
         assert self.pool is not None
         s = self.settings
         if step.best is not None:
-            patch = _particle_patches(view, step.states)[step.best]
+            patch = _best_patch(view, step.states, step.best)
         else:
             patch = view.memo("autoencoder.estimate_patch", lambda: warp_patches(_gray(view), estimate[None])[0])
         self.pool.add(patch.clone())  # a copy: a view would keep all N patches alive
