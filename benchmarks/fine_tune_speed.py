@@ -30,14 +30,11 @@ import torch
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
 
 from caftrack.classifiers.autoencoder.channels import Channel  # noqa: E402
-from caftrack.classifiers.autoencoder.classifier import (  # noqa: E402
-    EncoderClassifier,
-    bfloat16_is_native,
-    head_init,
-)
+from caftrack.classifiers.autoencoder.classifier import EncoderClassifier, head_init  # noqa: E402
 from caftrack.classifiers.autoencoder.features import channel_features  # noqa: E402
 from caftrack.classifiers.autoencoder.joint_descent import joint_descent  # noqa: E402
 from caftrack.classifiers.autoencoder.weights import Autoencoders  # noqa: E402
+from caftrack.foundation.cpu import bfloat16_is_native, features_line  # noqa: E402
 from caftrack.tracking.malloc_tuning import keep_frame_buffers  # noqa: E402
 
 VARIANTS = (("autograd", "float32"), ("autograd", "bfloat16"), ("gram", "float32"), ("gram", "bfloat16"),
@@ -90,6 +87,7 @@ def main(argv: list[str] | None = None) -> int:
     tune(reference, *VARIANTS[0])
     print(f"# {args.iterations} iterations on {len(y)} samples, threads={torch.get_num_threads()}, "
           f"bfloat16 units={'yes' if bfloat16_is_native() else 'no'}, {args.rounds} rounds of {args.per_round}")
+    print(f"# {features_line()}")
     for v in VARIANTS:
         net = copy.deepcopy(base)
         tune(net, *v)

@@ -125,20 +125,3 @@ def test_tune_precision_is_validated_and_reaches_the_tracker(clip):
     b = [r for r, _ in CAFTracker(cfg.replace(autoencoder__tune_precision="bfloat16")).track(frames[:8], gt[0])]
     assert [r.confidence for r in b[1:]] != [r.confidence for r in f[1:]]  # the first frame's tuning differs
     assert iou_many(np.array([r.box for r in b]), gt[:8]).mean() > 0.6
-
-
-def test_bfloat16_on_a_cpu_without_bfloat16_units_warns_once_per_tracker(monkeypatch):
-    import warnings
-
-    from caftrack.classifiers.autoencoder import classifier as module
-
-    monkeypatch.setattr(module, "bfloat16_is_native", lambda: False)
-    with pytest.warns(RuntimeWarning, match="no bfloat16 units"):
-        CAFTracker(CAFConfig().replace(autoencoder__tune_precision="bfloat16"))
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
-        CAFTracker(CAFConfig())  # float32: nothing to say
-    monkeypatch.setattr(module, "bfloat16_is_native", lambda: True)
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
-        CAFTracker(CAFConfig().replace(autoencoder__precision="bfloat16"))

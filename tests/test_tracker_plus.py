@@ -18,7 +18,7 @@ from caftrack import CAFConfig, CAFTracker
 from caftrack.bench.datasets import load_folder_sequence, load_otb_sequence
 from caftrack.foundation.boxes import iou_many
 from caftrack.registry import make_tracker
-from caftrack.tracking.config import FUSION_MODES, PLUS, PLUS_01, PLUS_02, PLUS_03, PLUS_05, PLUS_06, PLUS_07
+from caftrack.tracking.config import FUSION_MODES, PLUS, PLUS_01, PLUS_02, PLUS_03, PLUS_05, PLUS_06, PLUS_07, PLUS_08
 
 ROOT = Path(__file__).resolve().parents[1]
 CLIP = ROOT / "data" / "clips" / "CarDark-100"
@@ -58,6 +58,7 @@ def test_caf_boxes_are_unchanged(clip, fusion):
 
 def test_plus_preset_values_and_names():
     cfg = CAFConfig.plus()
+    cfg08 = CAFConfig().replace(**PLUS_08)
     documented = {  # docs/caf-plus.md "The levers" and its tuning tables
         "classifiers": ("gray", "gradient", "dcf", "color", "siamese"), "particles.num_particles": 400,
         "particles.transition_std": (0.0,) * 6, "motion.relative_translation_std": 0.1,
@@ -76,22 +77,29 @@ def test_plus_preset_values_and_names():
                        "particles.num_particles": 300})  # round 7 (0.5)
     assert PLUS_05 == documented
     assert make_tracker("caf-plus-0.5").name == "caf-plus-0.5"
-    assert make_tracker("caf-plus-0.5").config == cfg.replace(autoencoder__tune_interval=1,
+    assert make_tracker("caf-plus-0.5").config == cfg08.replace(autoencoder__tune_interval=1,
                                                               window__learn_from_look=False,
                                                               autoencoder__tune_solver="autograd",
                                                               siamese__report_calibration=False)
     documented.update({"autoencoder.tune_interval": 2, "window.learn_from_look": True})  # round 8 (0.6)
     assert PLUS_06 == documented
     assert make_tracker("caf-plus-0.6").name == "caf-plus-0.6"
-    assert make_tracker("caf-plus-0.6").config == cfg.replace(autoencoder__tune_solver="autograd",
+    assert make_tracker("caf-plus-0.6").config == cfg08.replace(autoencoder__tune_solver="autograd",
                                                               siamese__report_calibration=False)
     documented.update({"autoencoder.tune_solver": "gram"})  # round 9 (0.7)
     assert PLUS_07 == documented
     assert make_tracker("caf-plus-0.7").name == "caf-plus-0.7"
-    assert make_tracker("caf-plus-0.7").config == cfg.replace(autoencoder__tune_solver="gram",
+    assert make_tracker("caf-plus-0.7").config == cfg08.replace(autoencoder__tune_solver="gram",
                                                               siamese__report_calibration=False)
     documented.update({"autoencoder.tune_solver": "joint",  # round 10 (0.8)
                        "siamese.report_calibration": True})  # round 11 (0.8)
+    assert PLUS_08 == documented
+    assert make_tracker("caf-plus-0.8").name == "caf-plus-0.8"
+    assert make_tracker("caf-plus-0.8").config == cfg08 == cfg.replace(autoencoder__precision="bfloat16",
+                                                              autoencoder__tune_precision="bfloat16",
+                                                              fusion__cascade=(), fusion__cascade_keep=0)
+    documented.update({"autoencoder.precision": "auto", "autoencoder.tune_precision": "auto",  # round 12 (0.9)
+                       "fusion.cascade": ("gray", "gradient"), "fusion.cascade_keep": 40})
     assert PLUS == documented
     assert {k: cfg.value(k) for k in documented} == documented
     assert CAFTracker(cfg).name == "caf-plus" and CAFTracker().name == "caf"
@@ -101,6 +109,22 @@ def test_plus_preset_values_and_names():
     old = make_tracker("caf-plus-0.1")
     assert old.name == "caf-plus-0.1" and old.config.classifiers == ("gray", "gradient", "dcf", "color")
     assert (old.config.motion.velocity, old.config.scale.enabled, old.config.motion.aspect_bound) == (0.5, True, 1.0)
+
+
+#: presets whose arithmetic is the same on every x86 vector width (PyTorch and NumPy only, one
+#: thread): held to their fixture to the last printed decimal everywhere. caf-plus-0.2 runs
+#: NanoTrack's networks on onnxruntime, whose convolutions take AVX-512 or AVX2 kernels by the
+#: CPU's flags (no variable caps them); an AVX2 EPYC put its boxes up to 1.49 px from the fixture
+#: (issue 27), so there it is held to the same track and accuracy, not to the bit.
+SAME_ON_EVERY_ISA = ("caf-plus-0.1",)
+
+
+def _recording_isa() -> bool:
+    """Whether this CPU has the vector width the fixtures were recorded with (AVX-512: AMD EPYC
+    and Intel Xeon VMs), so onnxruntime picks the same kernels."""
+    from caftrack.foundation.cpu import cpu_flags
+
+    return "avx512f" in cpu_flags()
 
 
 def _fixture(path: Path) -> np.ndarray:
@@ -114,14 +138,21 @@ def test_earlier_caf_plus_presets_give_their_releases_boxes(clip, name, fixture,
     """The 0.1 and 0.2 presets, kept as caf-plus-0.1 and caf-plus-0.2, give the boxes those
     releases' caf-plus gave: 0.1's recorded from commit b4ff40d (the classifier interface and
     per-component config changed no number), 0.2's from commit 0693bc7 and again, byte for byte,
-    after round 5's settings were added."""
+    after round 5's settings were added. To the bit where the arithmetic is the same
+    (:data:`SAME_ON_EVERY_ISA`, or the recording's vector width); everywhere, the same track."""
     seq, frames = clip
     want = _fixture(fixture)
     tracker = make_tracker(name, threads=1)
     assert tracker.name == name and tracker.config == CAFConfig(threads=1).replace(**preset)
     got = _boxes(tracker, frames[: len(want)], seq.init_box)
     assert got.shape == want.shape == (100, 4)
-    assert np.abs(got - want).max() < 1e-5  # the fixtures have 6 decimals
+    # what must hold on every CPU: the same track (a kernel that rounds differently moves a box by
+    # a pixel or two, and the particle filter carries it on) and the same accuracy
+    assert iou_many(got, want).mean() >= 0.9
+    truth = seq.ground_truth[: len(want)]
+    assert abs(iou_many(got, truth).mean() - iou_many(want, truth).mean()) <= 0.03
+    if name in SAME_ON_EVERY_ISA or _recording_isa():
+        assert np.abs(got - want).max() < 1e-5  # the fixtures have 6 decimals
 
 
 def test_plus_tracks_the_clip_and_reports_five_weights(clip):

@@ -32,7 +32,7 @@ from typing import Any, Callable, Literal
 
 from .foundation.errors import CaftrackError, ConfigError
 from .foundation.interface import Tracker
-from .tracking.config import FUSION_MODES, PLUS_01, PLUS_02, PLUS_03, PLUS_05, PLUS_06, PLUS_07
+from .tracking.config import FUSION_MODES, PLUS_01, PLUS_02, PLUS_03, PLUS_05, PLUS_06, PLUS_07, PLUS_08
 
 Factory = Callable[..., Tracker]
 Family = Literal["caf", "opencv", "nanotrack"]
@@ -65,6 +65,8 @@ ENTRIES: dict[str, Entry] = {
     "caf-gradient": Entry("caf", FUSION_MODES["gradient"], "paper", "CAF with the gradient-image network only"),
     "caf-plus": Entry("caf", {}, "plus", "CAF+: five classifiers fused (NanoTrack's Siamese network among them), "
                       "size-relative motion, recovery after loss"),
+    "caf-plus-0.8": Entry("caf", PLUS_08, "paper", "caftrack 0.8's caf-plus: bfloat16 whatever the CPU, every "
+                          "particle scored by every classifier"),
     "caf-plus-0.7": Entry("caf", PLUS_07, "paper", "caftrack 0.7's caf-plus: each network's fine-tuning on its own, "
                           "the layers above the first through autograd"),
     "caf-plus-0.6": Entry("caf", PLUS_06, "paper", "caftrack 0.6's caf-plus: the fine-tuning through autograd "

@@ -777,9 +777,9 @@ PLUS_07: dict[str, Any] = {
     "autoencoder.tune_solver": "gram",
 }
 
-#: the caf-plus preset: CAFConfig.plus() = CAFConfig().replace(**PLUS): 0.7's and rounds 10 and 11 of
+#: caftrack 0.8's caf-plus (registry name ``caf-plus-0.8``): 0.7's and rounds 10 and 11 of
 #: docs/caf-plus.md (a speed setting, tied with 0.7 on both splits, and the reported box's calibration)
-PLUS: dict[str, Any] = {
+PLUS_08: dict[str, Any] = {
     **PLUS_07,
     # the Gram step with the layers above backpropagated by hand, and the gray and gradient
     # networks' fine-tunings of a frame in one batched pass: the same descent in exact arithmetic
@@ -800,4 +800,19 @@ PLUS_01: dict[str, Any] = {
     "scale.enabled": True,
     "motion.aspect_bound": 1.0,
     "update.pause_when_lost": False,
+}
+
+#: the caf-plus preset: CAFConfig.plus() = CAFConfig().replace(**PLUS): 0.8's and round 12 of
+#: docs/caf-plus.md (speed settings for the CPUs people have)
+PLUS: dict[str, Any] = {
+    **PLUS_08,
+    # bfloat16 only where the CPU multiplies it in hardware: on an AVX2 CPU 0.8's bfloat16 was
+    # emulated, 2.4x slower than float32 (caftrack.foundation.cpu)
+    "autoencoder.precision": "auto",
+    "autoencoder.tune_precision": "auto",
+    # the cascade: the auto-encoders score only the 40 particles that the correlation filter, the
+    # colour model and the Siamese network rank best (their forward pass over 300 particles was
+    # 4.9 of 15.6 ms a frame on an AVX2 CPU, float32)
+    "fusion.cascade": ("gray", "gradient"),
+    "fusion.cascade_keep": 40,
 }

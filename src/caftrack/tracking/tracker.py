@@ -32,7 +32,7 @@ from ..foundation.boxes import Box, validate_box
 from ..foundation.cpu import resolve_precision
 from ..foundation.errors import CaftrackError, ConfigError, FrameError
 from ..foundation.interface import Tracker, TrackResult, check_frame
-from .config import CLASSIFIERS, FUSION_MODES, PLUS_01, PLUS_02, PLUS_03, PLUS_05, PLUS_06, PLUS_07, CAFConfig
+from .config import CLASSIFIERS, FUSION_MODES, PLUS_01, PLUS_02, PLUS_03, PLUS_05, PLUS_06, PLUS_07, PLUS_08, CAFConfig
 from .fusion import fuse, fusion_weights, gated, top_count
 from .malloc_tuning import keep_frame_buffers
 from .motion import MotionModel
@@ -60,7 +60,8 @@ def tracker_name(cfg: CAFConfig) -> str:
     for mode, settings in FUSION_MODES.items():
         if norm == CAFConfig().replace(**settings):
             return "caf" if mode == "adaptive" else f"caf-{mode}"
-    presets = (("caf-plus", CAFConfig.plus()), ("caf-plus-0.7", CAFConfig().replace(**PLUS_07)),
+    presets = (("caf-plus", CAFConfig.plus()), ("caf-plus-0.8", CAFConfig().replace(**PLUS_08)),
+               ("caf-plus-0.7", CAFConfig().replace(**PLUS_07)),
                ("caf-plus-0.6", CAFConfig().replace(**PLUS_06)),
                ("caf-plus-0.5", CAFConfig().replace(**PLUS_05)),
                ("caf-plus-0.3", CAFConfig().replace(**PLUS_03)),
