@@ -41,7 +41,7 @@ def test_cascade_settings_are_checked():
     with pytest.raises(ConfigError, match="fusion.rule=adaptive"):
         CAFConfig.plus(fusion__rule="average")
     cfg = CAFConfig.plus()
-    assert cfg.fusion.cascade == ("gray", "gradient") and cfg.fusion.cascade_keep == 40
+    assert cfg.fusion.cascade == ("gray", "gradient") and cfg.fusion.cascade_keep == 30
 
 
 def _started(cfg: CAFConfig, video):
@@ -69,7 +69,7 @@ def test_the_cascade_scores_the_best_ranked_particles_only():
     want = set(torch.topk(ranked, keep).indices.tolist())
     for i in later:
         scored = set(torch.nonzero(conf[i]).flatten().tolist())
-        assert scored <= want and len(scored) >= keep - 2  # a sigmoid is > 0: every kept particle scores
+        assert scored == want  # a sigmoid is > 0: every kept particle has a confidence
         full = tracker._classifiers[i].score(view, states)  # the same classifier on every particle
         idx = torch.tensor(sorted(want))
         assert torch.allclose(conf[i, idx], full[idx], atol=1e-5)

@@ -97,9 +97,11 @@ def test_plus_preset_values_and_names():
     assert make_tracker("caf-plus-0.8").name == "caf-plus-0.8"
     assert make_tracker("caf-plus-0.8").config == cfg08 == cfg.replace(autoencoder__precision="bfloat16",
                                                               autoencoder__tune_precision="bfloat16",
-                                                              fusion__cascade=(), fusion__cascade_keep=0)
+                                                              fusion__cascade=(), fusion__cascade_keep=0,
+                                                              autoencoder__tune_interval=2)
     documented.update({"autoencoder.precision": "auto", "autoencoder.tune_precision": "auto",  # round 12 (0.9)
-                       "fusion.cascade": ("gray", "gradient"), "fusion.cascade_keep": 40})
+                       "fusion.cascade": ("gray", "gradient"), "fusion.cascade_keep": 30,
+                       "autoencoder.tune_interval": 3})
     assert PLUS == documented
     assert {k: cfg.value(k) for k in documented} == documented
     assert CAFTracker(cfg).name == "caf-plus" and CAFTracker().name == "caf"

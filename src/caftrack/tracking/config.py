@@ -810,9 +810,13 @@ PLUS: dict[str, Any] = {
     # emulated, 2.4x slower than float32 (caftrack.foundation.cpu)
     "autoencoder.precision": "auto",
     "autoencoder.tune_precision": "auto",
-    # the cascade: the auto-encoders score only the 40 particles that the correlation filter, the
-    # colour model and the Siamese network rank best (their forward pass over 300 particles was
-    # 4.9 of 15.6 ms a frame on an AVX2 CPU, float32)
+    # the cascade (lever 16): the auto-encoders score only the 30 particles that the correlation
+    # filter, the colour model and the Siamese network rank best (their forward pass over 300
+    # particles was 4.9 of 15.6 ms a frame on an AVX2 CPU, float32)
     "fusion.cascade": ("gray", "gradient"),
-    "fusion.cascade_keep": 40,
+    "fusion.cascade_keep": 30,
+    # at most one fine-tuning every third frame (lever 17; 0.6's lever 10 was every other frame).
+    # With the two above, 3 seeds, float32: tuning split 0.678 / 0.932 against 0.8's 0.676 / 0.921,
+    # validation 0.663 / 0.931 against 0.664 / 0.937 (docs/caf-plus.md round 12)
+    "autoencoder.tune_interval": 3,
 }
