@@ -18,8 +18,8 @@ Then the floors, measured on this machine in the same process:
 * the Siamese search: the backbone's and head's FLOPs (:data:`SIAMESE_MACS`, counted from NanoTrack's
   ONNX files) over one thread's peak (each search runs on one thread; two run at once), and the
   same networks timed alone on onnxruntime;
-* the fine-tuning: iterations x samples x 6 x parameters (forward and backward) for both networks,
-  over the peak, times the share of frames that fine-tune.
+* the fine-tuning: its multiply-adds (:func:`fine_tune_macs`, by solver) for both networks over the
+  peak, times the share of frames that fine-tune.
 
     python benchmarks/frame_profile.py [--tracker caf-plus] [--sequence Car4,Soccer] [--frames 300]
     ATEN_CPU_CAPABILITY=avx2 ONEDNN_MAX_CPU_ISA=AVX2 python benchmarks/frame_profile.py   # as an AVX2 CPU
@@ -51,8 +51,6 @@ from caftrack.registry import make_tracker, split_top_level  # noqa: E402
 
 #: the encoder and sigmoid unit of one auto-encoder classifier (Fig. 2): multiply-adds per patch
 ENCODER_MACS = 1024 * 500 + 500 * 100 + 100
-#: parameters of one encoder + unit (weights and biases), for the fine-tuning's FLOPs
-ENCODER_PARAMS = 1024 * 500 + 500 + 500 * 100 + 100 + 100 + 1
 
 
 def peak_gflops(threads: int | None = None, n: int = 1024, repeats: int = 20) -> float:
@@ -186,14 +184,28 @@ def main() -> None:
     if encoders:
         a = cfg.autoencoder
         samples = a.num_positives + a.num_negatives + (a.init_positives if a.keep_first_positives else 0)
-        flops = len(encoders) * a.iterations * samples * 6 * ENCODER_PARAMS
+        macs = fine_tune_macs(samples, a.iterations, a.tune_solver) * len(encoders)
         share = updates / max(n_frames, 1)
         got = np.mean(stages.get("learn", [float("nan")]))
-        print(f"learn              fine-tuning {a.iterations} iterations x {samples} samples x {len(encoders)} "
-              f"networks: {flops / 1e6:.0f} MFLOP -> {1e3 * flops / (peak * 1e9):.2f} ms at peak, on "
-              f"{100 * share:.1f}% of frames -> {share * 1e3 * flops / (peak * 1e9):.2f} ms a frame; "
-              f"measured {got:.2f} ms a frame")
+        at_peak = 1e3 * 2 * macs / (peak * 1e9)
+        print(f"learn              fine-tuning ({a.tune_solver} solver) {a.iterations} iterations x {samples} "
+              f"samples x {len(encoders)} networks: {2 * macs / 1e6:.0f} MFLOP -> {at_peak:.2f} ms at peak, on "
+              f"{100 * share:.1f}% of frames -> {share * at_peak:.2f} ms a frame; measured {got:.2f} ms a frame "
+              f"(with the other updates)")
 
+
+def fine_tune_macs(samples: int, iterations: int, solver: str) -> float:
+    """Multiply-adds of one network's online fine-tuning (encoder 1024-500-100 and the unit).
+
+    ``autograd``: forward and backward of every layer each iteration (3 x the forward). ``gram`` /
+    ``joint``: the first layer's output on the fixed samples once (S x 1024 x 500) and its Gram
+    matrix (S^2 x 1024), then each iteration that output moved through the Gram matrix (S^2 x 500)
+    with the layers above forward and backward (3 x S x (500 x 100 + 100)), and the first layer's
+    weights written once at the end (500 x S x 1024) (:mod:`caftrack.classifiers.autoencoder.gram_descent`)."""
+    s, d, h1, h2 = samples, 1024, 500, 100
+    if solver == "autograd":
+        return 3.0 * iterations * s * ENCODER_MACS
+    return s * d * h1 + s * s * d + iterations * (s * s * h1 + 3 * s * (h1 * h2 + h2)) + h1 * s * d
 
 if __name__ == "__main__":
     main()
