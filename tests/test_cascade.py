@@ -30,10 +30,11 @@ FULL = {"fusion.cascade": (), "fusion.cascade_keep": 0, "threads": 1}
 def test_cascade_settings_are_checked():
     with pytest.raises(ConfigError, match="cascade_keep >= 2"):
         CAFConfig.plus(fusion__cascade=("gray",), fusion__cascade_keep=0)
-    with pytest.raises(ConfigError, match="not one of the classifiers"):
+    with pytest.raises(ConfigError, match="'nothing', not a classifier"):
         CAFConfig.plus(fusion__cascade=("gray", "nothing"))
-    with pytest.raises(ConfigError, match="at least one classifier to rank"):
-        CAFConfig().replace(fusion__cascade=("gray", "gradient"), fusion__cascade_keep=50)
+    # a preset's cascade survives a variant without one of its classifiers, or with none to rank
+    assert CAFConfig.plus(classifiers=("gray", "dcf", "siamese")).fusion.cascade == ("gray", "gradient")
+    CAFConfig().replace(fusion__cascade=("gray", "gradient"), fusion__cascade_keep=50)
     with pytest.raises(ConfigError, match="names a classifier twice"):
         CAFConfig.plus(fusion__cascade=("gray", "gray"))
     with pytest.raises(ConfigError, match="takes a name"):
@@ -76,6 +77,17 @@ def test_the_cascade_scores_the_best_ranked_particles_only():
         assert torch.count_nonzero(conf[i]) == keep
     assert {"cascade", "score_gray", "score_siamese"} <= set(clock.laps)
     assert states.shape[0] == 300
+
+
+def test_a_cascade_of_every_classifier_or_of_absent_ones_is_full_scoring():
+    video = list(synthetic_frames(6))
+    frames, box = [f for f, _ in video], video[0][1]
+    plain = CAFConfig(threads=1).replace(particles__num_particles=300)
+    want = np.array([r.box for r, _ in CAFTracker(plain).track(frames, box)])
+    for cascade in (("gray", "gradient"), ("dcf",)):  # all of caf's classifiers; none of them
+        cfg = plain.replace(fusion__cascade=cascade, fusion__cascade_keep=40)
+        got = np.array([r.box for r, _ in CAFTracker(cfg).track(frames, box)])
+        assert np.array_equal(got, want)
 
 
 def test_cascade_keep_at_least_the_particle_count_is_full_scoring():

@@ -259,7 +259,10 @@ class FusionConfig(Section):
     #: over 300 particles was most of a frame on an AVX2 CPU) score only the ``cascade_keep``
     #: particles that the other classifiers' fused confidence (Eq. 1-5 and 8 over them alone) ranks
     #: best; every other particle gets confidence 0 from them. () = every classifier scores every
-    #: particle (the paper). At least Eq. (1)-(2)'s top_fraction x N particles are scored.
+    #: particle (the paper). At least Eq. (1)-(2)'s top_fraction x N particles are scored. Names
+    #: that are not among ``classifiers`` are left aside (``caf-plus[classifiers=(gray,dcf,siamese)]``
+    #: cascades the gray network only); when every running classifier is named, none ranks, and every
+    #: particle is scored.
     cascade: tuple[str, ...] = setting((), kind=tuple, items=str)
     cascade_keep: int = setting(0, 0, 100_000)
 
@@ -587,11 +590,9 @@ class CAFConfig(Section):
                               f"(Eq. 2 divides by n - 1), got {n_top:g}")
         if self.fusion.cascade:
             for name in self.fusion.cascade:
-                if name not in self.classifiers:
-                    raise ConfigError(f"fusion.cascade names {name!r}, not one of the classifiers {self.classifiers}")
-            if set(self.fusion.cascade) >= set(self.classifiers):
-                raise ConfigError("fusion.cascade must leave at least one classifier to rank the particles")
-            if self.fusion.rule != "adaptive":
+                if name not in CLASSIFIERS:
+                    raise ConfigError(f"fusion.cascade names {name!r}, not a classifier ({', '.join(CLASSIFIERS)})")
+            if self.fusion.rule != "adaptive" and set(self.fusion.cascade) & set(self.classifiers):
                 raise ConfigError("fusion.cascade ranks particles by Eq. (1)-(5): it needs fusion.rule=adaptive")
         if self.dcf.seed_fraction > 0 and "dcf" not in self.classifiers:
             raise ConfigError("dcf.seed_fraction > 0 seeds particles at the correlation filter's peak: "
@@ -812,7 +813,7 @@ PLUS: dict[str, Any] = {
     "autoencoder.tune_precision": "auto",
     # the cascade (lever 16): the auto-encoders score only the 30 particles that the correlation
     # filter, the colour model and the Siamese network rank best (their forward pass over 300
-    # particles was 4.9 of 15.6 ms a frame on an AVX2 CPU, float32)
+    # particles was about 4.7 of 15.6 ms a frame on an AVX2 CPU, float32: docs/profile.md)
     "fusion.cascade": ("gray", "gradient"),
     "fusion.cascade_keep": 30,
     # at most one fine-tuning every third frame (lever 17; 0.6's lever 10 was every other frame).
