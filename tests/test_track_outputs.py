@@ -149,3 +149,22 @@ def test_a_commit_never_names_a_partial_file_that_is_not_there(tmp_path):
     with pytest.raises(OutputError) as info:
         f.commit()
     assert "is gone" in str(info.value) and "kept in" not in str(info.value)
+
+
+def test_the_summary_shows_the_init_apart_from_the_frame_rate():
+    """The first frame's seconds are the tracker's init (first-frame training included): the summary
+    shows them apart, and the frame rate is over the frames after it (issue 27: a multi-second init
+    folded into frames/s made short clips read 2-3 frames/s)."""
+    from caftrack.io.run_loop import RunResult
+    from caftrack.io.track_log import LogRow
+
+    rows = [LogRow(1, 0, 0, 10, 10, seconds=2.0)] + [LogRow(i, 0, 0, 10, 10, seconds=0.01) for i in range(2, 12)]
+    result = RunResult(name="clip", rows=rows, settings={"autoencoder.precision": "float32 (auto)"})
+    assert result.init_seconds == 2.0
+    assert result.update_fps == pytest.approx(100.0)
+    assert result.mean_fps == pytest.approx(11 / 2.1)  # init and updates together, as before
+    line = result.summary()
+    assert "init 2000 ms" in line and "100.0 frames/s after it" in line
+    assert "autoencoder.precision=float32 (auto)" in line and "\n" not in line
+    single = RunResult(name="clip", rows=rows[:1])
+    assert single.summary() == "clip: 1 frames, init 2000 ms"

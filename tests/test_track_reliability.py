@@ -102,9 +102,17 @@ def test_boxes_are_on_disk_as_the_run_goes_and_an_interrupt_keeps_them(tmp_path)
                 raise KeyboardInterrupt
             return super().update(frame)
 
+    complete = out.read_text()
     with pytest.raises(KeyboardInterrupt):
         run_tracker(Interrupted(), src, results_path=out, progress=False)
-    assert out.read_text().splitlines() == [stub_line(i) for i in range(3)]
+    # the complete earlier results are kept (issue 29, case 6); the interrupted run's boxes are in the partial file
+    assert out.read_text() == complete
+    assert tracker.partial.read_text().splitlines() == [stub_line(i) for i in range(3)]
+    (tmp_path / ".o.txt.partial").unlink()
+    fresh = tmp_path / "new.txt"  # without an earlier file the interrupted run's boxes are the results
+    with pytest.raises(KeyboardInterrupt):
+        run_tracker(Interrupted(), src, results_path=fresh, progress=False)
+    assert fresh.read_text().splitlines() == [stub_line(i) for i in range(3)]
 
 
 def test_a_failing_move_keeps_the_lines_in_the_partial_file(tmp_path, monkeypatch):

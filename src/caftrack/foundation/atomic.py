@@ -14,17 +14,39 @@ work, with an :class:`~caftrack.foundation.errors.OutputError` naming the path.
 :func:`check_distinct` is the check, before any output of a run is opened, that no two outputs
 (and no output and input) are one file, however spelt: through a symbolic link, ``./``, ``..``
 or a hard link.
+
+The guarantees of every output caftrack writes (results, logs, records, manifests, reports; the
+annotated video's partial file follows the same rules in :mod:`caftrack.io.video`):
+
+* a target that exists and is not a regular file (a device such as ``/dev/null``, a FIFO, a
+  socket, a folder) is refused before anything is written (:func:`check_target`): a commit would
+  replace it with a regular file;
+* a partial file is opened without following a symbolic link (``O_NOFOLLOW``; a link planted at its
+  place is removed first, the link and not what it points to), so nothing outside the target's
+  folder is ever written;
+* a partial file is locked while its run writes it (``flock``): a second run on the same target
+  fails at once, before it truncates the first one's lines, and the first run's commit moves what
+  it wrote;
+* the target is replaced only by :func:`os.replace` of a complete file (atomic): it is the old file
+  or the new one, never a mix.
 """
 
 from __future__ import annotations
 
+import errno
 import os
+import stat
 import tempfile
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Iterator, Mapping, TextIO
 
 from .errors import OutputError
+
+try:  # POSIX; elsewhere partial files are not locked
+    import fcntl
+except ImportError:  # pragma: no cover - not on Linux
+    fcntl = None  # type: ignore[assignment]
 
 
 @contextmanager
@@ -37,6 +59,7 @@ def atomic_path(path: str | os.PathLike, *, mkdir: bool = False) -> Iterator[Pat
     goes on. ``mkdir=True`` creates the missing parent folders first.
     """
     path = Path(path)
+    check_target(path)
     if mkdir:
         path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
@@ -60,6 +83,48 @@ def atomic_write_text(path: str | os.PathLike, text: str, *, mkdir: bool = False
         with open(tmp, "w", encoding="utf-8", newline="\n") as fh:
             fh.write(text)
     return path
+
+
+def check_target(path: str | os.PathLike, what: str = "output") -> None:
+    """Refuse a target that is not a regular file where one already exists (a character device
+    such as ``/dev/null``, a FIFO, a socket: :func:`os.replace` would put a regular file in its
+    place) or that is a folder: an :class:`OutputError` naming it. A missing target, or a
+    symbolic link to a regular file, passes (the link itself is what a commit replaces)."""
+    path = Path(path)
+    try:
+        st = os.stat(path)
+    except (FileNotFoundError, NotADirectoryError):  # not there (yet): creating it says what is wrong
+        return
+    except OSError as exc:
+        raise OutputError(f"{what} {path} cannot be written: {exc.strerror or exc}") from None
+    if stat.S_ISDIR(st.st_mode):
+        raise OutputError(f"{what} {path} cannot be written: it is a folder")
+    if not stat.S_ISREG(st.st_mode):
+        kind = ("a character device" if stat.S_ISCHR(st.st_mode) else "a block device" if stat.S_ISBLK(st.st_mode)
+                else "a FIFO" if stat.S_ISFIFO(st.st_mode) else "a socket" if stat.S_ISSOCK(st.st_mode)
+                else "not a regular file")
+        raise OutputError(f"{what} {path} is {kind}: caftrack writes its outputs as regular files and never "
+                          "replaces a special file; give a file path")
+
+
+def clear_link(path: Path, what: str) -> None:
+    """A symbolic link (or any non-regular file) left where a partial file goes is removed (the
+    link itself, never what it points to), so that the partial file is created fresh in the
+    folder; a folder there is refused."""
+    try:
+        st = os.lstat(path)
+    except FileNotFoundError:
+        return
+    except OSError as exc:
+        raise OutputError(f"{what}: {path} cannot be checked: {exc.strerror or exc}") from None
+    if stat.S_ISDIR(st.st_mode):
+        raise OutputError(f"{what}: {path} is a folder where its partial file goes: move it away")
+    if not stat.S_ISREG(st.st_mode):
+        try:
+            os.unlink(path)
+        except OSError as exc:
+            raise OutputError(f"{what}: {path} is not a regular file and cannot be removed: "
+                              f"{exc.strerror or exc}") from None
 
 
 def _file_key(path: Path) -> tuple:
@@ -96,6 +161,34 @@ def _reason(exc: OSError) -> str:
     return exc.strerror or exc.__class__.__name__
 
 
+def _open_locked(partial: Path, what: str, target: Path) -> TextIO:
+    """``partial`` opened for writing, never through a symbolic link (``O_NOFOLLOW``), locked
+    (``flock``, exclusive, held until it is closed: a second run writing the same target is refused
+    before it truncates anything), then emptied."""
+    flags = os.O_WRONLY | os.O_CREAT | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_CLOEXEC", 0)
+    try:
+        fd = os.open(partial, flags, 0o644)
+    except OSError as exc:
+        if exc.errno == errno.ELOOP:
+            raise OutputError(f"{what} {target}: a symbolic link appeared at {partial}; caftrack never writes "
+                              "through one") from None
+        raise
+    try:
+        if not stat.S_ISREG(os.fstat(fd).st_mode):
+            raise OutputError(f"{what} {target}: {partial} is not a regular file")
+        try:
+            if fcntl is not None:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            raise OutputError(f"{what} {target} is being written by another run (its partial file {partial} is "
+                              "locked): wait for it, or give another path") from None
+        os.ftruncate(fd, 0)
+        return os.fdopen(fd, "w", encoding="utf-8", newline="\n")
+    except BaseException:
+        os.close(fd)
+        raise
+
+
 class PartialFile:
     """A text file written line by line into ``.<name>.partial`` beside ``path``, then moved onto
     ``path`` by :meth:`commit` (atomically, ``os.replace``) or removed by :meth:`abort`.
@@ -113,11 +206,11 @@ class PartialFile:
         self.partial = self.path.with_name(f".{self.path.name}.partial")
         self.lines = 0
         self._fh: TextIO | None = None
-        if self.path.is_dir():
-            raise OutputError(f"{what} {self.path} cannot be written: it is a folder")
+        check_target(self.path, what)
         try:
             self.path.parent.mkdir(parents=True, exist_ok=True)
-            self._fh = open(self.partial, "w", encoding="utf-8", newline="\n")
+            clear_link(self.partial, f"{what} {self.path}")
+            self._fh = _open_locked(self.partial, what, self.path)
         except (FileExistsError, NotADirectoryError) as exc:
             where = exc.filename or self.path.parent
             raise OutputError(f"{what} {self.path} cannot be written: {where} is not a folder") from None
@@ -156,9 +249,15 @@ class PartialFile:
         try:
             fh.flush()
             os.fsync(fh.fileno())
+            os.fchmod(fh.fileno(), 0o644)
+            check_target(self.path, self.what)  # a special file put there since the run began
+            os.replace(self.partial, self.path)  # under the lock: no other run writes this partial file
             fh.close()
-            os.chmod(self.partial, 0o644)
-            os.replace(self.partial, self.path)
+        except OutputError:
+            if not fh.closed:
+                fh.close()
+            raise OutputError(f"{self.what} {self.path} is no longer a regular file; its {self.lines} lines are "
+                              f"kept in {self.partial}") from None
         except OSError as exc:
             if not fh.closed:
                 fh.close()

@@ -138,6 +138,9 @@ class FrameSource:
     ground_truth: np.ndarray | None = None
     #: one-line warnings about the source that do not stop it (``caftrack track`` prints them)
     warnings: tuple[str, ...] = ()
+    #: the annotation files beside the frames (an OTB folder's ``groundtruth*`` files): inputs
+    #: that no output may overwrite
+    annotation_files: tuple[Path, ...] = ()
 
     def __init__(self, path: Path, name: str, ground_truth: np.ndarray | None = None) -> None:
         self.path = Path(path)
@@ -282,20 +285,8 @@ def open_source(source: str | Path) -> FrameSource:
     if p.is_dir():
         img_dir = p / "img"
         if img_dir.is_dir():
-            target = otb.target_of_folder(p.resolve())
-            if target is not None:
-                frames, gt = otb.load_target(p.resolve().parent, target)
-                return ImageFolderSource(p, frames, name=p.name, ground_truth=gt)
-            files = image_files(img_dir)
-            if not files:
-                raise FrameError(f"OTB sequence folder {img_dir} holds no .jpg/.jpeg/.png/.bmp images")
-            gt_file = otb.ground_truth_file(p)
-            if gt_file is None:
-                return ImageFolderSource(p, files, name=p.name)
-            boxes = read_ground_truth(gt_file)
-            src = ImageFolderSource(p, files, name=p.name, ground_truth=boxes)
-            if len(boxes) != len(files):
-                src.warnings = (_count_warning(gt_file, len(boxes), len(files)),)
+            src = _otb_folder_source(p, img_dir)
+            src.annotation_files = tuple(sorted(f for f in p.glob("groundtruth*") if f.is_file()))
             return src
         files = image_files(p)
         if not files:
@@ -304,3 +295,22 @@ def open_source(source: str | Path) -> FrameSource:
     if p.is_file():
         return VideoSource(p)
     raise FrameError(f"source {p} is neither a folder nor a file")
+
+
+def _otb_folder_source(p: Path, img_dir: Path) -> "ImageFolderSource":
+    """An OTB sequence folder as :func:`open_source` reads it (its docstring)."""
+    target = otb.target_of_folder(p.resolve())
+    if target is not None:
+        frames, gt = otb.load_target(p.resolve().parent, target)
+        return ImageFolderSource(p, frames, name=p.name, ground_truth=gt)
+    files = image_files(img_dir)
+    if not files:
+        raise FrameError(f"OTB sequence folder {img_dir} holds no .jpg/.jpeg/.png/.bmp images")
+    gt_file = otb.ground_truth_file(p)
+    if gt_file is None:
+        return ImageFolderSource(p, files, name=p.name)
+    boxes = read_ground_truth(gt_file)
+    src = ImageFolderSource(p, files, name=p.name, ground_truth=boxes)
+    if len(boxes) != len(files):
+        src.warnings = (_count_warning(gt_file, len(boxes), len(files)),)
+    return src

@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import itertools
 import math
+import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -146,11 +147,13 @@ def _open_outputs(results_path, log_path, names) -> dict[str, PartialFile]:
 
 
 def _inputs(source: FrameSource) -> dict[str, Path]:
-    """The files ``source`` reads (its video, or its image files), which no output may overwrite."""
+    """The files ``source`` reads (its video, or its image files, and its annotation files), which
+    no output may overwrite."""
+    out = {f"source's annotation {Path(f).name}": Path(f) for f in getattr(source, "annotation_files", ())}
     files = getattr(source, "files", None)
     if files is not None:
-        return {f"source's frame {i + 1}": Path(f) for i, f in enumerate(files)}
-    return {"source video": source.path} if source.path.is_file() else {}
+        return {**out, **{f"source's frame {i + 1}": Path(f) for i, f in enumerate(files)}}
+    return {**out, **({"source video": source.path} if source.path.is_file() else {})}
 
 
 def run_tracker(
@@ -193,6 +196,8 @@ def run_tracker(
     result.settings = dict(getattr(tracker, "settings_in_force", lambda: {})())
     outputs = _open_outputs(results_path, log_path, names)
     video = None
+    interrupted = False
+    total: int | None = None
     try:
         frames = iter(source)
         if max_frames is not None:
@@ -242,16 +247,24 @@ def run_tracker(
             if not result.rows:  # nothing tracked: the init itself failed (e.g. weights, box)
                 raise
             result.error = exc
+        except KeyboardInterrupt:
+            interrupted = True
+            raise
         finally:
             bar.close()
             result.wall_seconds = time.perf_counter() - t_start
     finally:
         failures = []
+        kept: list[str] = []  # interrupted: an existing target is kept, the run's lines stay in the partial file
         if video is not None:
             try:
-                video.close()  # moved onto the target if a frame was written, else removed
-                if video.frames_written:
-                    result.outputs["video"] = video.path
+                if interrupted and video.path.exists() and video.frames_written:
+                    video.release()
+                    kept.append(f"{video.path} kept; this run's {video.frames_written} frames are in {video.partial}")
+                else:
+                    video.close()  # moved onto the target if a frame was written, else removed
+                    if video.frames_written:
+                        result.outputs["video"] = video.path
             except OutputError as exc:
                 failures.append(exc)
         for kind, f in outputs.items():
@@ -261,10 +274,18 @@ def run_tracker(
             if keep_partial:
                 f.close()
                 continue
+            if interrupted and f.path.exists():
+                f.close()
+                kept.append(f"{f.path} kept; this run's {f.lines} lines are in {f.partial}")
+                continue
             try:
                 result.outputs[kind] = f.commit()
             except OutputError as exc:
                 failures.append(exc)
         if failures and result.error is None:
             result.error = failures[0]
+        if kept:
+            total_text = f" of {total}" if total is not None else ""
+            sys.stderr.write(f"caftrack: interrupted after {len(result.rows)}{total_text} frames: "
+                             + "; ".join(kept) + "\n")
     return result

@@ -28,6 +28,7 @@ from typing import Mapping, Sequence
 import cv2
 import numpy as np
 
+from ..foundation.atomic import check_target, clear_link
 from ..foundation.errors import FrameError, OutputError
 from .classifier_style import style
 
@@ -99,8 +100,10 @@ class AnnotatedVideoWriter:
         self._writer: cv2.VideoWriter | None = None
         if self.path.is_dir():
             raise FrameError(f"video {self.path} cannot be written: it is a folder")
+        check_target(self.path, "video")  # a device or FIFO is refused, never replaced
         try:
             self.path.parent.mkdir(parents=True, exist_ok=True)
+            clear_link(self.partial, f"video {self.path}")  # OpenCV must not write through a planted link
         except OSError as exc:
             raise FrameError(f"video {self.path} cannot be opened for writing: {exc.strerror or exc}") from None
         writer = cv2.VideoWriter(str(self.partial), cv2.VideoWriter.fourcc(*FOURCCS[suffix]), fps, (w, h), True)
@@ -189,6 +192,13 @@ class AnnotatedVideoWriter:
         except OSError as exc:
             kept = f"; its {self.frames_written} frames are in {self.partial}" if self.partial.exists() else ""
             raise OutputError(f"video {self.path} cannot be written ({exc.strerror or exc}){kept}") from None
+
+    def release(self) -> None:
+        """Finish the partial file and leave it where it is, the target untouched (an interrupted
+        run whose target already exists: the old video is kept)."""
+        if self._writer is not None:
+            self._writer.release()
+            self._writer = None
 
     def __enter__(self) -> "AnnotatedVideoWriter":
         return self
