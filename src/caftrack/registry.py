@@ -162,14 +162,25 @@ def split_top_level(text: str, sep: str = ",") -> list[str]:
     return [p.strip() for p in parts if p.strip()]
 
 
+#: the deepest bracket nesting a tracker name may have (a variant's tuples go two deep)
+MAX_NESTING = 8
+
+
 def parse(name: str) -> TrackerSpec:
     """``"caf-plus[velocity=0]"`` -> :class:`TrackerSpec`; unknown names or parameters raise
     :class:`~caftrack.foundation.errors.ConfigError` naming them."""
     text = str(name).strip()
     base, overrides = text, {}
+    depth = deepest = 0
+    for ch in text:
+        depth += (ch in "[(") - (ch in "])")
+        deepest = max(deepest, depth)
+    if deepest > MAX_NESTING:
+        raise ConfigError(f"tracker {text[:40]!r}...: brackets nested {deepest} deep (at most {MAX_NESTING})")
     if "[" in text:
         if not text.endswith("]"):
-            raise ConfigError(f"tracker {text!r}: overrides go in brackets at the end, e.g. caf[num_particles=600]")
+            raise ConfigError(f"tracker {text!r}: overrides go in brackets at the end, "
+                              "e.g. caf[particles.num_particles=600]")
         base, inner = text[:-1].split("[", 1)
         base = base.strip()
         for item in split_top_level(inner):
@@ -177,6 +188,8 @@ def parse(name: str) -> TrackerSpec:
                 raise ConfigError(f"tracker {text!r}: override {item!r} is not key=value")
             k, v = item.split("=", 1)
             k = k.strip()
+            if "." not in k and "__" in k:  # the library's keyword spelling, particles__num_particles
+                k = k.replace("__", ".", 1)
             if k in overrides:
                 raise ConfigError(f"tracker {text!r}: {k} is given twice")
             overrides[k] = _value(v)

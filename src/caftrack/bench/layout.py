@@ -202,7 +202,7 @@ def list_seeds(runs: str | os.PathLike, tracker: str) -> list[int]:
     if any(is_results_file(p) for p in base.glob("*.txt")):
         seeds.append(0)
     for d in sorted(base.glob("seed-*")):
-        if d.is_dir() and d.name[5:].isdigit():
+        if d.is_dir() and d.name[5:].isdecimal():
             seeds.append(int(d.name[5:]))
     return sorted(seeds)
 

@@ -83,6 +83,9 @@ from .layout import (
 
 EXECUTORS = ("local", "dask")
 
+#: the most seeds one benchmark runs per tracker and sequence (the job list is built up front)
+MAX_SEEDS = min(1000, SEED_MAX + 1)
+
 
 # ----------------------------------------------------------------------------- jobs
 
@@ -378,8 +381,8 @@ def run_benchmark(
         raise CaftrackError(f"unknown executor {executor!r}; valid: {', '.join(EXECUTORS)}")
     if seeds < 1:
         raise CaftrackError("--seeds must be at least 1")
-    if seeds - 1 > SEED_MAX:
-        raise CaftrackError(f"--seeds must be at most {SEED_MAX + 1}")
+    if seeds > MAX_SEEDS:  # every job is listed before the first runs: bound the list
+        raise CaftrackError(f"--seeds must be at most {MAX_SEEDS}, got {seeds}")
     if workers < 1:
         raise CaftrackError("--workers must be at least 1")
     if not sequences:

@@ -21,7 +21,7 @@ from ..foundation.errors import CaftrackError
               help="otb2013, otb100, available, or a comma list of sequence names.")
 @click.option("--trackers", default="caf", show_default=True,
               help="Comma list of registry names (caf, caf-plus, opencv-kcf, ...) or variants with CAFConfig "
-                   "overrides, e.g. 'caf[num_particles=600]'.")
+                   "overrides, e.g. 'caf[particles.num_particles=600]'.")
 @click.option("--out", "runs", required=True, type=click.Path(path_type=Path), help="Run folder RUNS.")
 @click.option("--seeds", default=1, show_default=True, type=int, help="Number of seeds per job (0..K-1).")
 @click.option("--workers", default=1, show_default=True, type=int, help="Parallel jobs.")

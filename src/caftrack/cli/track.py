@@ -12,7 +12,7 @@ from pathlib import Path
 import click
 
 from ..registry import RECOMMENDED
-from ..tracking.config import FUSION_MODES
+from ..tracking.config import FUSION_MODES, PLUS
 
 #: what ``caftrack track`` (and ``examples/demo.py``) runs without ``--tracker``: the tracker the
 #: README recommends for tracking something; the paper's is ``--tracker caf``
@@ -74,7 +74,7 @@ def track(source, box_text, out, video, log, tracker_name, seed, fusion, weights
         raise ConfigError(f"--fusion, --weights and --particles apply to CAF trackers, not {spec.name}")
     if fusion in ("gray", "gradient") and spec.entry.preset == "plus":
         raise ConfigError(f"--fusion {fusion} (one network only) is a setting of the paper's tracker; {spec.name} "
-                          f"fuses four classifiers: add --tracker caf")
+                          f"fuses {len(PLUS['classifiers'])} classifiers: add --tracker caf")
     box = None
     if box_text is not None:
         try:

@@ -15,8 +15,8 @@ from ..integrations.vot import DEFAULT_TRACKER, ENV_TRACKER
 
 @click.command("vot")
 @click.option("--tracker", default=None,
-              help=f"Registry name or variant (caf-plus, caf, opencv-csrt, 'caf[num_particles=600]'); default "
-                   f"${ENV_TRACKER}, else {DEFAULT_TRACKER} (the recommended preset; the paper's CAF is "
+              help="Registry name or variant (caf-plus, caf, opencv-csrt, 'caf[particles.num_particles=600]'); "
+                   f"default ${ENV_TRACKER}, else {DEFAULT_TRACKER} (the recommended preset; the paper's CAF is "
                    "--tracker caf).")
 @click.option("--seed", default=0, show_default=True, type=int,
               help="Tracker seed (every initialize starts a fresh tracker with it).")

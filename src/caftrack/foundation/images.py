@@ -93,7 +93,7 @@ def read_image_file(path: str | Path, flags: int = cv2.IMREAD_UNCHANGED) -> np.n
 
 def natural_key(name: str) -> list:
     """Sort key: ``img2.jpg`` before ``img10.jpg`` (numbers compared as numbers, text lower-case)."""
-    return [int(t) if t.isdigit() else t.lower() for t in re.split(r"(\d+)", name)]
+    return [int(t) if t.isdecimal() else t.lower() for t in re.split(r"(\d+)", name)]
 
 
 def is_image_name(name: str) -> bool:

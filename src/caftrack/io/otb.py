@@ -326,7 +326,7 @@ def annotation_ground_truth(annotations: str | os.PathLike, name: str) -> np.nda
 def _numbered_images(img_dir: Path) -> dict[int, Path]:
     out: dict[int, Path] = {}
     for p in img_dir.iterdir():
-        if p.suffix.lower() in IMAGE_SUFFIXES and p.stem.isdigit():
+        if p.suffix.lower() in IMAGE_SUFFIXES and p.stem.isdecimal():
             out.setdefault(int(p.stem), p)
     return out
 

@@ -201,7 +201,7 @@ def run_tracker(
     try:
         frames = iter(source)
         if max_frames is not None:
-            frames = itertools.islice(frames, int(max_frames))
+            frames = itertools.islice(frames, min(int(max_frames), sys.maxsize))  # any count is "all" beyond
         try:
             first = next(frames)
         except StopIteration:

@@ -52,6 +52,11 @@ OPTIONS = {"epochs": "--epochs", "batch_size": "--batch-size", "learning_rate": 
            "schedule": "--schedule", "threads": "--threads", "precision": "--precision"}
 
 
+#: the most training views ``--views`` takes: 16 million 32 x 32 views are 16 GiB in memory (the
+#: paper's recipe uses 0.3 million)
+MAX_VIEWS = 16 * 2**20
+
+
 @dataclass(frozen=True)
 class TrainConfig:
     epochs: int = 20  # IV.A
@@ -83,6 +88,9 @@ class TrainConfig:
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < 1:
                 raise TrainingError(f"{OPTIONS[name]} must be a whole number >= 1, got {v!r}")
+        if self.num_views > MAX_VIEWS:  # the views are held in memory, 1 KiB each (32 x 32 uint8)
+            raise TrainingError(f"--views must be at most {MAX_VIEWS:,} (each view is held in memory, "
+                                f"{MAX_VIEWS * 1024 // 2**30:,} GiB at the bound), got {self.num_views:,}")
         if isinstance(self.holdout, bool) or not isinstance(self.holdout, int) or self.holdout < 0:
             raise TrainingError(f"--holdout must be a whole number >= 0, got {self.holdout!r}")
         for name, lo, hi, lo_open, hi_open in (("learning_rate", 0.0, math.inf, True, True),
