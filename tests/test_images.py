@@ -86,3 +86,32 @@ def test_benchmark_and_training_readers_use_the_same_check(tmp_path):
     (train / "1.jpg").write_bytes(FRAME.read_bytes()[:2000])
     with pytest.raises(TrainingError, match=r"training image .*1\.jpg is a truncated JPEG"):
         load_gray_images(train)
+
+
+def test_a_jpeg_cut_in_the_middle_with_an_end_marker_after_the_cut_is_refused(tmp_path):
+    """Issue 29 case 21: the end-of-image check passed and libjpeg filled the missing rows."""
+    from caftrack.foundation.images import decode_image, read_image_file
+
+    whole = (CLIP / "img" / "0001.jpg").read_bytes()
+    cut = whole[: len(whole) // 2] + b"\xff\xd9"
+    with pytest.raises(FrameError, match="cut.jpg is a corrupt JPEG"):
+        decode_image(cut, "cut.jpg")
+    assert decode_image(whole, "whole.jpg").shape[:2] == (240, 320)  # the intact file decodes
+    path = tmp_path / "cut.jpg"
+    path.write_bytes(cut)
+    with pytest.raises(FrameError, match="corrupt JPEG"):
+        read_image_file(path)
+
+
+def test_a_huge_file_named_jpg_is_refused_before_it_is_read(tmp_path, monkeypatch):
+    """Issue 29 case 23: a 6 GB file named .jpg was read whole before the magic-byte check."""
+    from caftrack.foundation import images
+
+    big = tmp_path / "big.jpg"
+    with open(big, "wb") as fh:  # a sparse file: its size without its bytes
+        fh.truncate(images.MAX_IMAGE_BYTES + 1)
+    read = []
+    monkeypatch.setattr(type(big), "read_bytes", lambda self: read.append(self) or b"")
+    with pytest.raises(FrameError, match="big.jpg is 512 MiB: larger than any frame"):
+        images.read_image_file(big)
+    assert not read

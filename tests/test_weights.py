@@ -99,3 +99,15 @@ def test_shipped_model_card_describes_the_weights():
     for ch in ("gray", "gradient"):
         assert len(card["loss_curve"][ch]["stage1"]) == 20
         assert card["reconstruction"][ch]["holdout_mse"] < card["reconstruction"][ch]["mean_image_mse"]
+
+
+def test_a_file_cast_to_integers_is_refused(tmp_path):
+    """Issue 29 case 29: every tensor cast to int32 (all zeros) kept its shapes and was accepted."""
+    tensors = {f"{ch}.{k}": v.to(torch.int32) for ch, m in _pair().items() for k, v in m.state_dict().items()}
+    path = tmp_path / "w.safetensors"
+    save_file(tensors, str(path))
+    with pytest.raises(WeightsError, match=r"gray.encoder.0.weight' is int32, not floating point"):
+        load_autoencoders(path)
+    half = {k: v.to(torch.float32).to(torch.float16) for k, v in tensors.items()}
+    save_file(half, str(path))
+    load_autoencoders(path)  # a float16 file (what `caftrack train --dtype float16` writes) is fine

@@ -14,20 +14,31 @@ before decoding, :func:`check_image_bytes` checks the file's structure:
 * a PNG must hold its closing ``IEND`` chunk (with the chunk's CRC after it);
 * a BMP must be as long as its header's file size (and hold the pixel offset it names).
 
-Then ``cv2.imdecode`` decodes the bytes; anything it cannot decode is refused too. Every
-refusal is a :class:`~caftrack.foundation.errors.FrameError` whose message names the file and the
-problem.
+Then ``cv2.imdecode`` decodes the bytes; anything it cannot decode is refused too. A JPEG whose
+entropy-coded data libjpeg finds corrupt (a file cut in the middle with an end marker after the cut
+decodes, with "Corrupt JPEG data" on stderr and gray rows) is refused as well: the decoder's
+warnings are read from file descriptor 2 while it runs. A file larger than :data:`MAX_IMAGE_BYTES`
+is refused before it is read. Every refusal is a :class:`~caftrack.foundation.errors.FrameError`
+whose message names the file and the problem.
 """
 
 from __future__ import annotations
 
+import os
 import re
+import tempfile
 from pathlib import Path
 
 import cv2
 import numpy as np
 
 from .errors import FrameError
+
+#: the largest image file read (a 100-megapixel RGB PNG is about 300 MB): a larger file named
+#: ``.jpg`` is refused before its bytes are read
+MAX_IMAGE_BYTES = 512 * 2**20
+#: what libjpeg prints for data it decodes with gaps filled in
+_JPEG_WARNINGS = (b"Corrupt JPEG data", b"Premature end of JPEG", b"Invalid JPEG", b"Bogus")
 
 #: image file suffixes the folder readers pick up (compared lower-case)
 IMAGE_SUFFIXES = (".jpg", ".jpeg", ".png", ".bmp")
@@ -69,13 +80,45 @@ def decode_image(data: bytes, name: str, flags: int = cv2.IMREAD_UNCHANGED) -> n
     truncated or not an image.
     """
     check_image_bytes(data, name)
+    warned = b""
     try:
-        img = cv2.imdecode(np.frombuffer(data, np.uint8), flags)
+        if data[:2] == _JPEG:
+            img, warned = _decode_watching_stderr(data, flags)
+        else:
+            img = cv2.imdecode(np.frombuffer(data, np.uint8), flags)
     except cv2.error:
         img = None
     if img is None or img.size == 0:
         raise FrameError(f"image {name} cannot be decoded (corrupt or not an image)")
+    if any(w in warned for w in _JPEG_WARNINGS):
+        first = warned.decode("utf-8", "replace").strip().splitlines()[0]
+        raise FrameError(f"image {name} is a corrupt JPEG (the decoder says: {first})")
     return img
+
+
+_capture: list = []  # one temporary file per process for the decoder's stderr
+
+
+def _decode_watching_stderr(data: bytes, flags: int) -> tuple[np.ndarray | None, bytes]:
+    """``cv2.imdecode`` with file descriptor 2 pointed at a temporary file; the image and what
+    the decoder wrote there (nothing changes for a process without fd 2)."""
+    try:
+        saved = os.dup(2)
+    except OSError:
+        return cv2.imdecode(np.frombuffer(data, np.uint8), flags), b""
+    if not _capture or _capture[0][0] != os.getpid():
+        _capture[:] = [(os.getpid(), tempfile.TemporaryFile())]
+    sink = _capture[0][1]
+    sink.seek(0)
+    sink.truncate()
+    try:
+        os.dup2(sink.fileno(), 2)
+        img = cv2.imdecode(np.frombuffer(data, np.uint8), flags)
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
+    sink.seek(0)
+    return img, sink.read(4096)
 
 
 def read_image_file(path: str | Path, flags: int = cv2.IMREAD_UNCHANGED) -> np.ndarray:
@@ -85,6 +128,10 @@ def read_image_file(path: str | Path, flags: int = cv2.IMREAD_UNCHANGED) -> np.n
     if not p.is_file():
         raise FrameError(f"image {p} does not exist or is not a file")
     try:
+        size = p.stat().st_size
+        if size > MAX_IMAGE_BYTES:
+            raise FrameError(f"image {p} is {size / 2**20:,.0f} MiB: larger than any frame caftrack reads "
+                             f"(at most {MAX_IMAGE_BYTES // 2**20} MiB)")
         data = p.read_bytes()
     except OSError as exc:
         raise FrameError(f"image {p} cannot be read ({exc.strerror or exc})") from None

@@ -127,6 +127,9 @@ def load_autoencoders(path: str | Path | None = None, channels: tuple[str, ...] 
             if tuple(t.shape) != tuple(ref.shape):
                 raise WeightsError(
                     f"weights file {path}: tensor {key!r} has shape {tuple(t.shape)}, expected {tuple(ref.shape)}")
+            if not t.is_floating_point():  # a cast to integers keeps shapes and loses every weight
+                raise WeightsError(f"weights file {path}: tensor {key!r} is {str(t.dtype).replace('torch.', '')}, "
+                                   "not floating point (float16, bfloat16, float32 or float64)")
             if not torch.isfinite(t).all():
                 raise WeightsError(f"weights file {path}: tensor {key!r} holds NaN or infinite values")
             state[k] = t.to(torch.float32)
