@@ -67,3 +67,67 @@ def test_help_texts_suggest_keys_that_work_and_count_caf_plus_classifiers(capfd)
         assert "particles.num_particles=600" in so
     code, _, err = run(["track", CLIP / "img", "--box", "10,20,30,40", "--fusion", "gray"], capfd)
     assert code == 2 and "fuses 5 classifiers" in one_line_error(err)
+
+
+@pytest.mark.parametrize("shape, box", [((1, 1), (0, 0, 1, 1)), ((1, 5000), (0, 0, 1, 1)),
+                                        ((8, 8), (1, 1, 5, 5)), ((32, 32), (2, 2, 20, 20))])
+def test_tld_refuses_frames_it_crashes_or_hangs_on(shape, box):
+    """Issue 29 case 7: a segfault on 1 x 1 and 1 x 5000 frames, a hang on 8 x 8 with a 5 x 5 box."""
+    import numpy as np
+
+    from caftrack.baselines.opencv import OpenCVTracker
+    from caftrack.foundation.errors import FrameError
+
+    frame = np.full((*shape, 3), 128, np.uint8)
+    with pytest.raises(FrameError, match="opencv-tld needs frames of at least 48x48 pixels"):
+        OpenCVTracker("tld").init(frame, box)
+
+
+def test_trax_descriptors_from_the_environment_are_checked(monkeypatch):
+    """Issue 29 cases 17 and 20: TRAX_IN=abc gave a ValueError; a closed TRAX_OUT lost every reply."""
+    import os
+
+    from caftrack.foundation.errors import CaftrackError
+    from caftrack.integrations.vot import _trax_fd
+
+    for value, message in (("abc", "not a file descriptor number"), ("-1", "not a file descriptor number"),
+                           ("987", "not an open file descriptor")):
+        monkeypatch.setenv("TRAX_OUT", value)
+        with pytest.raises(CaftrackError, match=message):
+            _trax_fd("TRAX_OUT", os.W_OK)
+    r, w = os.pipe()
+    try:
+        monkeypatch.setenv("TRAX_OUT", str(r))
+        with pytest.raises(CaftrackError, match="open only for reading"):
+            _trax_fd("TRAX_OUT", os.W_OK)
+        monkeypatch.setenv("TRAX_IN", str(r))
+        assert _trax_fd("TRAX_IN", os.R_OK) == r
+    finally:
+        os.close(r)
+        os.close(w)
+
+
+def test_linking_an_otb_subset_never_leaves_its_folder(tmp_path):
+    """Issue 29 case 24: link_otb_subset(root, ['../Tiny'], out) made a link outside out."""
+    from caftrack.foundation.errors import DatasetError
+    from caftrack.integrations.got10k import link_otb_subset
+
+    root = write_dataset(tmp_path / "data", n_frames=2, names=["SynA"])
+    (tmp_path / "Tiny" / "img").mkdir(parents=True)
+    for bad in ("../Tiny", "/abs/Tiny", "..", "a/b"):
+        with pytest.raises(DatasetError, match="not a path"):
+            link_otb_subset(root, [bad], tmp_path / "links")
+    assert not (tmp_path / "links").exists()
+    assert (link_otb_subset(root, ["SynA"], tmp_path / "links") / "SynA").is_symlink()
+
+
+def test_export_into_the_run_folder_is_refused(tmp_path, capfd):
+    """Issue 29 case 26: export RUNS --out RUNS gave a raw 'are the same file' message."""
+    root = write_dataset(tmp_path / "data", n_frames=3, names=["SynA"])
+    runs = tmp_path / "runs"
+    code, _, err = run(["bench", "--root", root, "--subset", "SynA", "--trackers", "opencv-kcf", "--out", runs,
+                        "--no-progress"], capfd)
+    assert code == 0, err
+    for out in (runs, runs / "sub"):
+        code, _, err = run(["export", runs, "--out", out, "--format", "got10k"], capfd)
+        assert code == 2 and "is inside the run folder" in one_line_error(err)

@@ -155,6 +155,11 @@ SCORED = frozenset({"nano"})
 
 #: kind -> the smallest box ``(w, h)`` in whole pixels, inside the frame, that OpenCV's tracker
 #: takes (module docstring: measured; smaller boxes hang in ``init`` or raise ``cv2.error``)
+#: the smallest frame (width, height) a kind takes: OpenCV 5.1's TLD segfaults on a 1 x 5000 frame and
+#: spins for ever on 8 x 8 (5 x 5 box), 16 x 16 (10 x 10), 24 x 24 and 32 x 32 (20 x 20) frames of a
+#: flat background; at 48 x 48 boxes of 5 to 46 px tracked (measured, issue 29 case 7)
+MIN_FRAME: dict[str, tuple[int, int]] = {"tld": (48, 48)}
+
 MIN_BOX: dict[str, tuple[int, int]] = {
     "mil": (5, 5), "boosting": (5, 5),  # random Haar features: no feature fits a smaller box
     "csrt": (3, 3),  # a 1-px box, or a 2-px one at the right or bottom border: an empty patch
@@ -222,6 +227,10 @@ class OpenCVTracker(Tracker):
     def init(self, frame: np.ndarray, box: Box) -> None:
         img = _as_bgr(frame)
         b = validate_box(box, img.shape)
+        fw, fh = MIN_FRAME.get(self.kind, (1, 1))
+        if img.shape[1] < fw or img.shape[0] < fh:
+            raise FrameError(f"{self.name} needs frames of at least {fw}x{fh} pixels, got {img.shape[1]}x{img.shape[0]} "
+                             f"(OpenCV's {self.kind} crashes or hangs on smaller ones)")
         rect = to_cv_rect(b, img.shape)
         mw, mh = MIN_BOX[self.kind]
         if rect[2] < mw or rect[3] < mh:

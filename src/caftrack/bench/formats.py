@@ -150,6 +150,9 @@ def export_run(
     runs, out = Path(runs), Path(out)
     if not runs.is_dir():
         raise DatasetError(f"run folder {runs} not found")
+    r, o = runs.resolve(), out.resolve()
+    if o == r or r in o.parents:
+        raise DatasetError(f"--out {out} is inside the run folder {runs}: export to a folder outside it")
     names = list(trackers) if trackers is not None else run_trackers(runs)
     if not names:
         raise DatasetError(f"no tracker results in {runs}")

@@ -170,6 +170,10 @@ def experiment(dataset, result_dir: str | os.PathLike, report_dir: str | os.Path
 def link_otb_subset(root: str | os.PathLike, names: Iterable[str], folder: str | os.PathLike) -> Path:
     """A folder of symbolic links ``folder/<Seq> -> root/<Seq>`` for ``names`` (OTB folder names)."""
     root, folder = Path(root), Path(folder)
+    names = list(names)
+    for n in names:  # a name is one folder of root, never a path: no link may leave ``folder``
+        if not n or n in (".", "..") or "/" in n or "\\" in n or Path(n).is_absolute():
+            raise DatasetError(f"sequence {n!r}: a sequence is named by its folder under {root}, not a path")
     folder.mkdir(parents=True, exist_ok=True)
     for n in names:
         src = root / n

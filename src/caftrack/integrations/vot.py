@@ -510,6 +510,26 @@ class _FrameLog:
 # ----------------------------------------------------------------------------- the server
 
 
+
+def _trax_fd(name: str, mode: int) -> int:
+    """The file descriptor the environment variable ``name`` (``TRAX_IN`` / ``TRAX_OUT``) names: a
+    whole number of an open descriptor readable (``os.R_OK``) or writable (``os.W_OK``) as needed,
+    else a one-line :class:`CaftrackError` (a closed ``TRAX_OUT`` used to lose every reply and exit 0)."""
+    import fcntl
+
+    text = os.environ[name].strip()
+    if not text.isdecimal():
+        raise CaftrackError(f"{name}={os.environ[name]!r} is not a file descriptor number")
+    fd = int(text)
+    try:
+        flags = fcntl.fcntl(fd, fcntl.F_GETFL)
+    except OSError:
+        raise CaftrackError(f"{name}={fd} is not an open file descriptor") from None
+    access = flags & os.O_ACCMODE
+    if (mode == os.R_OK and access == os.O_WRONLY) or (mode == os.W_OK and access == os.O_RDONLY):
+        raise CaftrackError(f"{name}={fd} is open only for {'writing' if access == os.O_WRONLY else 'reading'}")
+    return fd
+
 def serve(
     tracker: str,
     seed: int = 0,
@@ -546,9 +566,9 @@ def serve(
     saved_env = {k: os.environ.get(k) for k in ("TRAX_IN", "TRAX_OUT")}
     if not os.environ.get("TRAX_SOCKET"):
         if os.environ.get("TRAX_IN"):
-            in_fd = int(os.environ["TRAX_IN"])
+            in_fd = _trax_fd("TRAX_IN", os.R_OK)
         if os.environ.get("TRAX_OUT"):
-            out_fd = int(os.environ["TRAX_OUT"])
+            out_fd = _trax_fd("TRAX_OUT", os.W_OK)
         guard = TraxGuard(in_fd)
         os.environ["TRAX_IN"] = str(guard.read_fd)
         os.environ["TRAX_OUT"] = str(out_fd)
