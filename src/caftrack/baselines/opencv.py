@@ -229,8 +229,8 @@ class OpenCVTracker(Tracker):
         b = validate_box(box, img.shape)
         fw, fh = MIN_FRAME.get(self.kind, (1, 1))
         if img.shape[1] < fw or img.shape[0] < fh:
-            raise FrameError(f"{self.name} needs frames of at least {fw}x{fh} pixels, got {img.shape[1]}x{img.shape[0]} "
-                             f"(OpenCV's {self.kind} crashes or hangs on smaller ones)")
+            raise FrameError(f"{self.name} needs frames of at least {fw}x{fh} pixels, got "
+                             f"{img.shape[1]}x{img.shape[0]} (OpenCV's {self.kind} crashes or hangs on smaller ones)")
         rect = to_cv_rect(b, img.shape)
         mw, mh = MIN_BOX[self.kind]
         if rect[2] < mw or rect[3] < mh:
