@@ -131,3 +131,29 @@ def test_export_into_the_run_folder_is_refused(tmp_path, capfd):
     for out in (runs, runs / "sub"):
         code, _, err = run(["export", runs, "--out", out, "--format", "got10k"], capfd)
         assert code == 2 and "is inside the run folder" in one_line_error(err)
+
+
+@pytest.mark.parametrize("manifest", ['{"trackers": 5}', '{"seeds": "x"}', '{"trackers": [null]}',
+                                      '{"folders": {"caf": 3}}', '{"sequences": [1]}'])
+def test_a_manifest_with_wrong_field_types_is_refused_before_any_job(tmp_path, capfd, manifest):
+    """Issue 29 case 10: valid JSON with wrong types ran every job, then failed (or kept a folder
+    named None); report failed on it too."""
+    root = write_dataset(tmp_path / "data", n_frames=3, names=["SynA"])
+    runs = tmp_path / "runs"
+    runs.mkdir()
+    (runs / "manifest.json").write_text(manifest)
+    code, _, err = run(["bench", "--root", root, "--subset", "SynA", "--trackers", "opencv-kcf", "--out", runs,
+                        "--no-progress"], capfd)
+    assert code == 2 and "manifest.json is damaged" in one_line_error(err)
+    assert sorted(p.name for p in runs.iterdir()) == ["manifest.json"]  # no job ran
+    assert (runs / "manifest.json").read_text() == manifest  # and it was not replaced
+    code, _, err = run(["report", runs, "--out", tmp_path / "rep"], capfd)
+    assert code == 2 and "manifest.json is damaged" in one_line_error(err)
+
+
+def test_scale_settings_whose_combination_explodes_are_refused():
+    """Issue 29 case 9: scale.count=101 with step 1.5 gave a raw cv2.error; 41 tried to allocate 22 GB."""
+    for count in (101, 41):
+        with pytest.raises(ConfigError, match="searches up to .* at most 4x"):
+            make_tracker(f"caf-plus[scale.enabled=true,scale.count={count},scale.step=1.5]")
+    assert make_tracker("caf-plus[scale.enabled=true,scale.count=101,scale.step=1.02]").config.scale.count == 101

@@ -261,7 +261,30 @@ def read_manifest(runs: str | os.PathLike) -> dict:
                            f"it records what was run in {Path(runs)}") from None
     if not isinstance(data, dict):
         raise DatasetError(f"{path} is not a caftrack manifest (a JSON {type(data).__name__}, not an object)")
+    for key, want, check in _MANIFEST_FIELDS:
+        if key in data and not check(data[key]):
+            raise DatasetError(f"{path} is damaged: its {key!r} is {json.dumps(data[key])[:40]}, not {want}: "
+                               "repair it or move it away")
     return data
+
+
+def _is_str_list(v: Any) -> bool:
+    return isinstance(v, list) and all(isinstance(x, str) and x for x in v)
+
+
+#: the manifest's fields that are read back, with the type each must have (a manifest that is valid
+#: JSON with ``{"trackers": 5}`` or ``{"seeds": "x"}`` used to run every job and then fail)
+_MANIFEST_FIELDS: tuple[tuple[str, str, Any], ...] = (
+    ("trackers", "a list of tracker names", _is_str_list),
+    ("folders", "an object of tracker name -> folder name",
+     lambda v: isinstance(v, dict) and all(isinstance(k, str) and isinstance(x, str) and x for k, x in v.items())),
+    ("seeds", "a whole number >= 0", lambda v: isinstance(v, int) and not isinstance(v, bool) and v >= 0),
+    ("sequences", "an object of sequence name -> frames and attributes",
+     lambda v: isinstance(v, dict) and all(isinstance(x, dict) for x in v.values())),
+    ("root", "a folder path", lambda v: v is None or isinstance(v, str)),
+    ("annotations", "a folder path", lambda v: v is None or isinstance(v, str)),
+    ("invocations", "a list of objects", lambda v: isinstance(v, list) and all(isinstance(x, dict) for x in v)),
+)
 
 
 def check_root(runs: Path, meta: Mapping[str, Any]) -> None:

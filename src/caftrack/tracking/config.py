@@ -422,6 +422,10 @@ class ColorConfig(Section):
     inner: float = setting(0.2, 0.0, 0.9)  # the box shrunk by inner x its mean side for the foreground
 
 
+#: the largest scale factor the DSST scale filter may search (DSST's 33 scales of 1.02 reach 1.37x)
+MAX_SCALE_REACH = 4.0
+
+
 @dataclass(frozen=True)
 class ScaleConfig(Section):
     """caf-plus's DSST scale filter (:mod:`caftrack.classifiers.scale_filter`)."""
@@ -431,6 +435,15 @@ class ScaleConfig(Section):
     count: int = setting(17, 3, 101)  # scales searched (DSST: 33 of 1.02; 17 of 1.03 cover the same +-27%)
     step: float = setting(1.03, 1.0, 1.5, lo_open=True)
     learning_rate: float = setting(0.025, 0.0, 1.0)  # DSST
+
+    def check(self) -> None:
+        # the largest scale searched is step^((count - 1) / 2) times the target: each value may be
+        # in range and the two together ask for patches thousands of times the frame (count 41 of
+        # step 1.5: 1.5^20 = 3325, a 22 GB allocation)
+        reach = self.step ** ((self.count - 1) / 2)
+        if reach > MAX_SCALE_REACH:
+            raise ConfigError(f"scale.count={self.count} of scale.step={self.step:g} searches up to {reach:.3g}x the "
+                              f"target's size: at most {MAX_SCALE_REACH:g}x (fewer scales or a smaller step)")
 
 
 @dataclass(frozen=True)
