@@ -157,3 +157,35 @@ def test_scale_settings_whose_combination_explodes_are_refused():
         with pytest.raises(ConfigError, match="searches up to .* at most 4x"):
             make_tracker(f"caf-plus[scale.enabled=true,scale.count={count},scale.step=1.5]")
     assert make_tracker("caf-plus[scale.enabled=true,scale.count=101,scale.step=1.02]").config.scale.count == 101
+
+
+def test_files_that_are_not_utf8_or_not_numbers_give_one_line(tmp_path, capfd):
+    """Issue 29 case 15: a non-UTF-8 attributes TSV, a binary existing vot --log, binary or
+    non-numeric times.txt / frames.csv under report: tracebacks."""
+    from caftrack.foundation.errors import AnnotationError, DatasetError
+    from caftrack.integrations.vot import _FrameLog
+    from caftrack.io.otb import read_attribute_tsv
+    from caftrack.io.track_log import read_track_log
+
+    tsv = tmp_path / "attrs.tsv"
+    tsv.write_bytes(b"sequence\tIV\nSyn\xe9A\t1\n")
+    with pytest.raises(DatasetError, match="is not UTF-8 text"):
+        read_attribute_tsv(tsv)
+    binary = tmp_path / "f.csv"
+    binary.write_bytes(b"\x89PNG\r\n\x1a\n\x00\xff\xfe")
+    with pytest.raises(AnnotationError, match="not UTF-8 text"):
+        read_track_log(binary)
+    from caftrack.foundation.errors import CaftrackError
+
+    with pytest.raises(CaftrackError, match="holds a log with other columns"):
+        _FrameLog(binary, ("gray",))
+    root = write_dataset(tmp_path / "data", n_frames=3, names=["SynA"])
+    runs = tmp_path / "runs"
+    code, _, err = run(["bench", "--root", root, "--subset", "SynA", "--trackers", "opencv-kcf", "--out", runs,
+                        "--no-progress"], capfd)
+    assert code == 0, err
+    times = runs / "opencv-kcf" / "SynA.times.txt"
+    for bad in (b"\xff\xfe\x00", b"0.1\nabc\n"):
+        times.write_bytes(bad)
+        code, _, err = run(["report", runs, "--root", root, "--out", tmp_path / "rep", "--no-plots"], capfd)
+        assert code == 2 and "is not a list of seconds" in one_line_error(err)

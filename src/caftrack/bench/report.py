@@ -185,7 +185,11 @@ def _fps(runs: Path, tracker: str, names) -> float:
         p = JobFiles.of(runs, tracker, n, 0).times
         if not p.is_file():
             continue
-        secs = [float(x) for x in p.read_text().split()]
+        try:
+            secs = [float(x) for x in p.read_text(encoding="utf-8").split()]
+        except (UnicodeDecodeError, ValueError):
+            raise DatasetError(f"{p} is not a list of seconds, one number a line (damaged?): rerun the job "
+                               "with caftrack bench") from None
         if secs and sum(secs) > 0:
             vals.append(len(secs) / sum(secs))
     return float(np.mean(vals)) if vals else float("nan")

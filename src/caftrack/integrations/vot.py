@@ -483,8 +483,8 @@ class _FrameLog:
         p.parent.mkdir(parents=True, exist_ok=True)
         header = header_line(names)
         if p.is_file() and p.stat().st_size:
-            with open(p, newline="", encoding="utf-8") as fh:
-                first = fh.readline()
+            with open(p, "rb") as raw:
+                first = raw.readline(4096).decode("utf-8", "replace").replace("\r\n", "\n")
             if first != header:
                 raise CaftrackError(f"--log {p} holds a log with other columns ({first.strip()[:120]}); "
                                     f"give another file")

@@ -119,6 +119,8 @@ def read_attribute_tsv(path: str | os.PathLike) -> dict[str, frozenset[str]]:
         lines = path.read_text(encoding="utf-8").splitlines()
     except OSError as exc:
         raise DatasetError(f"attribute table {path} cannot be read ({exc.strerror})") from None
+    except UnicodeDecodeError as exc:
+        raise DatasetError(f"attribute table {path} is not UTF-8 text (byte {exc.start}): save it as UTF-8") from None
     rows = list(csv.DictReader(lines, delimiter="\t"))
     if not rows or "sequence" not in rows[0]:
         raise DatasetError(f"attribute table {path} needs a header 'sequence<TAB>IV<TAB>...'")

@@ -171,6 +171,15 @@ def read_track_log(path: str | Path) -> list[LogRow]:
     """
     p = Path(path)
     try:
+        return _read_track_log(p)
+    except UnicodeDecodeError as exc:
+        raise AnnotationError(f"track log {p} is not UTF-8 text (byte {exc.start}): not a caftrack log") from None
+    except csv.Error as exc:
+        raise AnnotationError(f"track log {p} is not a CSV file ({exc})") from None
+
+
+def _read_track_log(p: Path) -> list[LogRow]:
+    try:
         fh = open(p, newline="", encoding="utf-8")
     except OSError as exc:
         raise AnnotationError(f"track log {p} cannot be read: {exc.strerror or exc}") from None
