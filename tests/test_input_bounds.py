@@ -189,3 +189,19 @@ def test_files_that_are_not_utf8_or_not_numbers_give_one_line(tmp_path, capfd):
         times.write_bytes(bad)
         code, _, err = run(["report", runs, "--root", root, "--out", tmp_path / "rep", "--no-plots"], capfd)
         assert code == 2 and "is not a list of seconds" in one_line_error(err)
+
+
+def test_report_says_when_a_result_changed_after_bench_wrote_it(tmp_path, capfd):
+    """Issue 29 case 25: report scored a file whose checksum no longer matched its job.json without a word."""
+    root = write_dataset(tmp_path / "data", n_frames=4, names=["SynA", "SynB"])
+    runs = tmp_path / "runs"
+    code, _, err = run(["bench", "--root", root, "--subset", "SynA,SynB", "--trackers", "opencv-kcf", "--out", runs,
+                        "--no-progress"], capfd)
+    assert code == 0, err
+    code, _, err = run(["report", runs, "--out", tmp_path / "rep", "--no-plots", "--no-html"], capfd)
+    assert code == 0 and "changed after bench" not in err
+    res = runs / "opencv-kcf" / "SynB.txt"
+    res.write_text(res.read_text().replace("\n", "\n", 1).replace(res.read_text().splitlines()[1], "1,1,5,5", 1))
+    code, _, err = run(["report", runs, "--out", tmp_path / "rep", "--no-plots", "--no-html"], capfd)
+    assert code == 0 and "opencv-kcf seed 0: SynB.txt changed after bench wrote them" in err
+    assert "SynB.txt changed after bench wrote them" in (tmp_path / "rep" / "report.md").read_text()

@@ -199,3 +199,19 @@ def job_state(files: JobFiles, n_frames: int, fingerprint: dict, wants_log: bool
         if file_sha256(files.folder / name) != digest:
             return f"{name} changed after the job wrote it (checksum)"
     return None
+
+
+def changed_files(folder: Path, names: list[str]) -> list[str]:
+    """The files of the jobs ``names`` (sequence names) in ``folder`` whose SHA-256 differs from
+    the one their ``<Seq>.job.json`` recorded when ``bench`` wrote them (files without a readable
+    record are not judged here: ``bench`` says why it would rerun them)."""
+    out = []
+    for n in names:
+        record_path = folder / f"{n}.job.json"
+        try:
+            digests = dict(json.loads(record_path.read_text(encoding="utf-8"))["files"])
+        except (OSError, ValueError, KeyError, TypeError):
+            continue
+        out += [name for name, digest in digests.items()
+                if (folder / name).is_file() and file_sha256(folder / name) != digest]
+    return out

@@ -39,6 +39,7 @@ from ..foundation.errors import CaftrackError, DatasetError
 from ..io import otb
 from ..io.otb import ATTRIBUTES
 from .formats import find_results_file
+from .job_record import changed_files
 from .layout import (
     JobFiles,
     check_sequence_name,
@@ -231,6 +232,12 @@ def build_report(
     gts = ground_truth(covered, *data_folders(manifest, root, annotations))
     columns = []
     for t in trackers:
+        for k in list_seeds(runs, t):
+            changed = changed_files(job_dir(runs, t, k), covered)
+            if changed:
+                notes.append(f"{t} seed {k}: {', '.join(changed[:5])}{' ...' if len(changed) > 5 else ''} changed "
+                             "after bench wrote them (checksum differs from the job record): scored as they are; "
+                             "caftrack bench would rerun them")
         folder = job_dir(runs, t, 0)
         col = Column(t, ColumnKind.RUN, folder, score_folder(folder, gts, attrs, t, seed=0), fps=_fps(runs, t, covered))
         for k in list_seeds(runs, t):

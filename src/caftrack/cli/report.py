@@ -36,6 +36,9 @@ def report(runs, published, annotations, root, out, fusion_seqs, no_plots, no_ht
     warning = rep.versions_warning()
     if warning:
         click.echo(f"warning: {warning}", err=True)
+    for note in rep.notes:
+        if "changed after bench wrote them" in note:
+            click.echo(f"warning: {note}", err=True)
     path = write_report(rep, out, runs=runs, fusion_seqs=seqs, plots=not no_plots)
     click.echo(f"{len(rep.columns)} trackers on {len(rep.sequences)} sequences: {path}")
     if not no_html:
