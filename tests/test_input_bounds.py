@@ -205,3 +205,15 @@ def test_report_says_when_a_result_changed_after_bench_wrote_it(tmp_path, capfd)
     code, _, err = run(["report", runs, "--out", tmp_path / "rep", "--no-plots", "--no-html"], capfd)
     assert code == 0 and "opencv-kcf seed 0: SynB.txt changed after bench wrote them" in err
     assert "SynB.txt changed after bench wrote them" in (tmp_path / "rep" / "report.md").read_text()
+
+
+def test_a_bad_opencv_thread_variable_is_named(monkeypatch):
+    """Issue 29 case 28: OPENCV_FOR_THREADS_NUM=abc was reported as 'cannot start on box ...'."""
+    from caftrack.baselines.opencv import OpenCVTracker
+    from caftrack.foundation.errors import CaftrackError
+
+    monkeypatch.setenv("OPENCV_FOR_THREADS_NUM", "abc")
+    with pytest.raises(CaftrackError, match="OPENCV_FOR_THREADS_NUM='abc' is not a whole number"):
+        OpenCVTracker("kcf")
+    monkeypatch.setenv("OPENCV_FOR_THREADS_NUM", "2")
+    assert OpenCVTracker("kcf").kind == "kcf"

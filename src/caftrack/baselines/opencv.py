@@ -59,6 +59,7 @@ caftrack's own implementation of the same steps is :mod:`caftrack.baselines.nano
 
 from __future__ import annotations
 
+import os
 import re
 from typing import Any, Callable
 
@@ -202,6 +203,21 @@ def _one_line(exc: Exception) -> str:
     return (m.group(1) if m else text)[:300]
 
 
+#: OpenCV's environment variables that take a whole number; a bad value made OpenCV fail inside a
+#: tracker's ``init`` with a message about the box (issue 29 case 28)
+OPENCV_NUMBER_VARIABLES = ("OPENCV_FOR_THREADS_NUM",)
+
+
+def check_opencv_environment() -> None:
+    """A one-line :class:`CaftrackError` when one of :data:`OPENCV_NUMBER_VARIABLES` is set to
+    something that is not a whole number >= 0."""
+    for name in OPENCV_NUMBER_VARIABLES:
+        value = os.environ.get(name)
+        if value is not None and not value.strip().isdecimal():
+            raise CaftrackError(f"environment variable {name}={value!r} is not a whole number >= 0 "
+                                "(OpenCV reads it): unset it or give a number")
+
+
 class OpenCVTracker(Tracker):
     """One OpenCV tracker (``kind`` in :data:`KINDS`) behind ``init`` / ``update``.
 
@@ -216,6 +232,7 @@ class OpenCVTracker(Tracker):
         kind = kind.lower()
         if kind not in KINDS:
             raise CaftrackError(f"unknown OpenCV tracker kind {kind!r}; valid: {', '.join(KINDS)}")
+        check_opencv_environment()
         self.kind = kind
         self.seed = int(seed)
         self.name = f"opencv-{kind}"
