@@ -224,6 +224,8 @@ def _reason(out: bytes) -> str:
         ('@@TRAX:initialize "72,125,29,23"\n@@TRAX:frame "file:///x.jpg" "a=b" "extra"\n', False,
          "malformed TraX message"),
         ('hello\n', False, "not a TraX message"),
+        # issue 29 case 22: initialize lines without a frame used to pile up without a bound
+        ('@@TRAX:initialize "72,125,29,23"\n' * 65, False, "more than 64 initialize lines without a frame"),
     ],
 )
 def test_malformed_message_closes_with_reason(message, close, expect):

@@ -84,6 +84,9 @@ DEFAULT_TRACKER = RECOMMENDED
 CHANNELS = ("color",)
 #: the longest TraX line the guard accepts (a memory image of a large frame fits)
 MAX_LINE = 16 * 1024 * 1024
+#: the initialize lines a request may hold before its frame (a toolkit sends one region, at most a
+#: few; a million without a frame grew the guard's list to 439 MB, issue 29 case 22)
+MAX_PENDING = 64
 #: the longest image path accepted (Linux's PATH_MAX: no file system opens a longer one)
 MAX_PATH = 4096
 #: how many characters of the client's text a reason quotes (then an ellipsis and the length)
@@ -377,6 +380,8 @@ class TraxGuard:
                     try:
                         parsed = check_line(line)
                         if parsed.command == "initialize":
+                            if len(pending) >= MAX_PENDING:
+                                raise ValueError(f"more than {MAX_PENDING} initialize lines without a frame")
                             pending.append((line, parsed))
                             continue
                         if parsed.command == "quit" and pending:
