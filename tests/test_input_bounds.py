@@ -217,3 +217,22 @@ def test_a_bad_opencv_thread_variable_is_named(monkeypatch):
         OpenCVTracker("kcf")
     monkeypatch.setenv("OPENCV_FOR_THREADS_NUM", "2")
     assert OpenCVTracker("kcf").kind == "kcf"
+
+
+def test_bench_says_what_it_leaves_out_and_refuses_bad_folders_and_flags(tmp_path, capfd):
+    """Issue 29 case 27: fewer ground-truth lines than images tracked silently; a missing
+    --annotations folder and attribute values like 'yes' or unknown columns were ignored."""
+    root = write_dataset(tmp_path / "data", n_frames=5, names=["SynA"])
+    gt = root / "SynA" / "groundtruth_rect.txt"
+    gt.write_text("\n".join(gt.read_text().splitlines()[:3]) + "\n")
+    args = ["bench", "--root", root, "--subset", "SynA", "--trackers", "opencv-kcf", "--no-progress"]
+    code, _, err = run(args + ["--out", tmp_path / "r1"], capfd)
+    assert code == 0 and "SynA: its ground truth has 3 boxes for 5 images: only the first 3 frames" in err
+    code, _, err = run(args + ["--out", tmp_path / "r2", "--annotations", tmp_path / "nowhere"], capfd)
+    assert code == 2 and "--annotations" in one_line_error(err) and "is not a folder" in err
+    for table, message in (("sequence\tIV\nSynA\tyes\n", "IV='yes': each flag is 0 or 1"),
+                           ("sequence\tIV\tXX\nSynA\t1\t0\n", "unknown column(s) XX")):
+        tsv = tmp_path / "a.tsv"
+        tsv.write_text(table)
+        code, _, err = run(args + ["--out", tmp_path / "r3", "--attributes", tsv], capfd)
+        assert code == 2 and message in one_line_error(err)

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import click
 
-from ..foundation.errors import CaftrackError
+from ..foundation.errors import CaftrackError, DatasetError
 
 
 @click.command("bench")
@@ -36,7 +36,7 @@ def bench(root, subset, trackers, runs, seeds, workers, executor, scheduler, att
     """Run TRACKERS on the SUBSET of ROOT into OUT; rerunning resumes (finished jobs are skipped)."""
     from ..bench.datasets import load_otb
     from ..bench.runner import run_benchmark
-    from ..io.otb import available_targets, canonical_target, resolve_attributes
+    from ..io.otb import available_targets, canonical_target, count_images, otb2013_frames, resolve_attributes
     from ..registry import check_names, split_top_level
 
     given = split_top_level(trackers)
@@ -45,6 +45,8 @@ def bench(root, subset, trackers, runs, seeds, workers, executor, scheduler, att
         raise CaftrackError("--trackers names no tracker")
     if scheduler and executor != "dask":
         raise CaftrackError("--scheduler needs --executor dask")
+    if annotations is not None and not Path(annotations).is_dir():
+        raise DatasetError(f"--annotations {annotations} is not a folder")
     attrs = resolve_attributes(attributes)
     if subset.strip() == "available":
         found, skipped = available_targets(root)
@@ -56,6 +58,11 @@ def bench(root, subset, trackers, runs, seeds, workers, executor, scheduler, att
         entries = [e for e in key.split(",") if e.strip()]
         subset = ",".join(_once("--subset", entries, [canonical_target(e) for e in entries]))
     sequences = load_otb(root, subset, attributes=attrs, annotations=annotations)
+    for seq in sequences:
+        unannotated = count_images(root, seq.name) - len(seq)
+        if seq.name not in otb2013_frames() and unannotated > 0:  # OTB's own targets have fixed ranges
+            click.echo(f"warning: sequence {seq.name}: its ground truth has {len(seq)} boxes for "
+                       f"{len(seq) + unannotated} images: only the first {len(seq)} frames are benchmarked", err=True)
     meta = {
         "root": str(Path(root).resolve()),
         "subset": subset,

@@ -124,6 +124,14 @@ def read_attribute_tsv(path: str | os.PathLike) -> dict[str, frozenset[str]]:
     rows = list(csv.DictReader(lines, delimiter="\t"))
     if not rows or "sequence" not in rows[0]:
         raise DatasetError(f"attribute table {path} needs a header 'sequence<TAB>IV<TAB>...'")
+    unknown = [c for c in rows[0] if c is not None and c != "sequence" and c not in ATTRIBUTES]
+    if unknown:
+        raise DatasetError(f"attribute table {path}: unknown column(s) {', '.join(unknown)}; the attributes are "
+                           f"{', '.join(ATTRIBUTES)}")
+    for lineno, r in enumerate(rows, start=2):
+        bad = [f"{a}={r[a]!r}" for a in ATTRIBUTES if a in r and str(r[a]).strip() not in ("0", "1")]
+        if bad:
+            raise DatasetError(f"attribute table {path} line {lineno}: {', '.join(bad)}: each flag is 0 or 1")
     return _flags(rows)
 
 
@@ -331,6 +339,12 @@ def _numbered_images(img_dir: Path) -> dict[int, Path]:
         if p.suffix.lower() in IMAGE_SUFFIXES and p.stem.isdecimal():
             out.setdefault(int(p.stem), p)
     return out
+
+
+def count_images(root: str | os.PathLike, name: str) -> int:
+    """How many numbered images target ``name``'s ``img/`` folder under ``root`` holds (0 if none)."""
+    img_dir = Path(root) / target_folder(name, root)[0] / "img"
+    return len(_numbered_images(img_dir)) if img_dir.is_dir() else 0
 
 
 def load_target(
