@@ -141,3 +141,37 @@ def test_ctrl_c_keeps_the_earlier_outputs_and_says_where_the_new_lines_are(tmp_p
     assert out.read_text() == "old boxes\n" and log.read_text() == "old log\n"
     assert len(partial.read_text().splitlines()) >= 3
     assert "interrupted after" in err and f"{out} kept" in err and str(partial) in err
+
+
+def _track_under_file_size_limit(tmp_path, blocks: int, *outputs: str) -> subprocess.CompletedProcess:
+    """``caftrack track`` (OpenCV KCF: no torch) on the bundled clip with files capped at ``blocks``
+    KiB (``ulimit -f``, as a full disk would stop them); Python ignores SIGXFSZ, so writes fail with EFBIG."""
+    import resource
+
+    def cap():
+        resource.setrlimit(resource.RLIMIT_FSIZE, (blocks * 1024, blocks * 1024))
+
+    entry = "import sys; from caftrack.cli import main; sys.exit(main())"
+    cmd = [sys.executable, "-c", entry, "track", str(CLIP), "--tracker", "opencv-kcf", *outputs]
+    return subprocess.run(cmd, capture_output=True, text=True, preexec_fn=cap, timeout=120, cwd=tmp_path)
+
+
+def test_a_log_that_cannot_grow_names_its_file_and_where_its_lines_are(tmp_path):
+    """Issue 29 case 19: 'File too large' named no file and left the .partial file unmentioned."""
+    out, log = tmp_path / "b.txt", tmp_path / "f.csv"
+    res = _track_under_file_size_limit(tmp_path, 1, "--out", str(out), "--log", str(log))
+    assert res.returncode == 2
+    line = one_line_error(res.stderr)
+    assert f"log {log}" in line and "File too large" in line and str(tmp_path / ".f.csv.partial") in line
+    assert not log.exists() and (tmp_path / ".f.csv.partial").stat().st_size > 0
+
+
+def test_a_video_that_cannot_be_written_is_an_error_and_keeps_the_old_one(tmp_path):
+    """Issue 29 case 18: FFmpeg's 'Failed to write frame', the truncated video moved onto the target, exit 0."""
+    video = tmp_path / "v.mp4"
+    video.write_bytes(b"an older video")
+    res = _track_under_file_size_limit(tmp_path, 2, "--video", str(video))
+    assert res.returncode == 2
+    line = one_line_error(res.stderr)
+    assert f"video {video}: frame" in line and "could not be written" in line and ".v.mp4.partial.mp4" in line
+    assert video.read_bytes() == b"an older video"

@@ -161,6 +161,18 @@ def _reason(exc: OSError) -> str:
     return exc.strerror or exc.__class__.__name__
 
 
+def _close_quietly(fh: TextIO) -> None:
+    """Close ``fh``; a buffer that cannot be written (a full disk) is dropped: the lines flushed
+    before are in the file, and the caller has said so or will."""
+    try:
+        fh.close()
+    except OSError:
+        try:
+            os.close(fh.fileno())
+        except (OSError, ValueError):
+            pass
+
+
 def _open_locked(partial: Path, what: str, target: Path) -> TextIO:
     """``partial`` opened for writing, never through a symbolic link (``O_NOFOLLOW``), locked
     (``flock``, exclusive, held until it is closed: a second run writing the same target is refused
@@ -232,7 +244,8 @@ class PartialFile:
             fh.write(text)
             fh.flush()
         except OSError as exc:
-            raise OutputError(f"{self.what} {self.path}: writing {self.partial.name} failed: {_reason(exc)}") from None
+            raise OutputError(f"{self.what} {self.path}: writing {self.partial} failed ({_reason(exc)}); the "
+                              f"{self.lines} lines written before are in it") from None
         self.lines += text.count("\n")
 
     @property
@@ -247,36 +260,39 @@ class PartialFile:
         """
         fh = self._file()
         try:
-            fh.flush()
+            fh.flush()  # every line on disk first: a full disk fails here, with the target untouched
             os.fsync(fh.fileno())
             os.fchmod(fh.fileno(), 0o644)
             check_target(self.path, self.what)  # a special file put there since the run began
-            os.replace(self.partial, self.path)  # under the lock: no other run writes this partial file
-            fh.close()
         except OutputError:
-            if not fh.closed:
-                fh.close()
+            _close_quietly(fh)
             raise OutputError(f"{self.what} {self.path} is no longer a regular file; its {self.lines} lines are "
                               f"kept in {self.partial}") from None
         except OSError as exc:
-            if not fh.closed:
-                fh.close()
+            _close_quietly(fh)
+            raise OutputError(f"{self.what} {self.path} cannot be written ({_reason(exc)}); the lines written "
+                              f"before are in {self.partial}") from None
+        try:
+            os.replace(self.partial, self.path)  # under the lock: no other run writes this partial file
+        except OSError as exc:
+            _close_quietly(fh)
             if not self.partial.exists():  # never point at a file that is not there
                 raise OutputError(f"{self.what} {self.path} cannot be written ({_reason(exc)}): its partial file "
                                   f"{self.partial} is gone") from None
             raise OutputError(f"{self.what} {self.path} cannot be written ({_reason(exc)}); its {self.lines} "
                               f"lines are kept in {self.partial}") from None
+        _close_quietly(fh)  # flushed above: nothing is left to write
         return self.path
 
     def close(self) -> None:
         """Close the partial file and leave it where it is (neither committed nor removed)."""
         if self._fh is not None and not self._fh.closed:
-            self._fh.close()
+            _close_quietly(self._fh)
 
     def abort(self) -> None:
         """Close and remove the partial file; the target is untouched."""
         if self._fh is not None and not self._fh.closed:
-            self._fh.close()
+            _close_quietly(self._fh)
         try:
             os.unlink(self.partial)
         except OSError:

@@ -24,15 +24,14 @@ whose message names the file and the problem.
 
 from __future__ import annotations
 
-import os
 import re
-import tempfile
 from pathlib import Path
 
 import cv2
 import numpy as np
 
 from .errors import FrameError
+from .native_stderr import captured_stderr
 
 #: the largest image file read (a 100-megapixel RGB PNG is about 300 MB): a larger file named
 #: ``.jpg`` is refused before its bytes are read
@@ -96,29 +95,11 @@ def decode_image(data: bytes, name: str, flags: int = cv2.IMREAD_UNCHANGED) -> n
     return img
 
 
-_capture: list = []  # one temporary file per process for the decoder's stderr
-
-
 def _decode_watching_stderr(data: bytes, flags: int) -> tuple[np.ndarray | None, bytes]:
-    """``cv2.imdecode`` with file descriptor 2 pointed at a temporary file; the image and what
-    the decoder wrote there (nothing changes for a process without fd 2)."""
-    try:
-        saved = os.dup(2)
-    except OSError:
-        return cv2.imdecode(np.frombuffer(data, np.uint8), flags), b""
-    if not _capture or _capture[0][0] != os.getpid():
-        _capture[:] = [(os.getpid(), tempfile.TemporaryFile())]
-    sink = _capture[0][1]
-    sink.seek(0)
-    sink.truncate()
-    try:
-        os.dup2(sink.fileno(), 2)
+    """``cv2.imdecode`` and what the decoder wrote on fd 2 meanwhile (:mod:`.native_stderr`)."""
+    with captured_stderr() as out:
         img = cv2.imdecode(np.frombuffer(data, np.uint8), flags)
-    finally:
-        os.dup2(saved, 2)
-        os.close(saved)
-    sink.seek(0)
-    return img, sink.read(4096)
+    return img, out[0]
 
 
 def read_image_file(path: str | Path, flags: int = cv2.IMREAD_UNCHANGED) -> np.ndarray:

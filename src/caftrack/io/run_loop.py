@@ -263,7 +263,7 @@ def run_tracker(
                     kept.append(f"{video.path} kept; this run's {video.frames_written} frames are in {video.partial}")
                 else:
                     video.close()  # moved onto the target if a frame was written, else removed
-                    if video.frames_written:
+                    if video.committed:
                         result.outputs["video"] = video.path
             except OutputError as exc:
                 failures.append(exc)

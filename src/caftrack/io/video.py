@@ -30,6 +30,7 @@ import numpy as np
 
 from ..foundation.atomic import check_target, clear_link
 from ..foundation.errors import FrameError, OutputError
+from ..foundation.native_stderr import captured_stderr
 from .classifier_style import style
 
 #: file suffix -> fourcc
@@ -95,6 +96,8 @@ class AnnotatedVideoWriter:
         self.fps = fps
         self.frame_size = (w, h)
         self.frames_written = 0
+        #: whether :meth:`close` moved the frames onto :attr:`path`
+        self.committed = False
         #: where the frames go until :meth:`close` (same suffix: OpenCV picks the container by it)
         self.partial = self.path.with_name(f".{self.path.name}.partial{self.path.suffix}")
         self._writer: cv2.VideoWriter | None = None
@@ -173,7 +176,14 @@ class AnnotatedVideoWriter:
                 f"video {self.path}: frame {self.frames_written + 1} is {w}x{h}, "
                 f"the video is {self.frame_size[0]}x{self.frame_size[1]}"
             )
-        self._writer.write(self.annotate(frame, box, gt_box, frame_number, weights))
+        image = self.annotate(frame, box, gt_box, frame_number, weights)
+        with captured_stderr() as said:  # OpenCV's FFmpeg writer reports a failed write only there
+            self._writer.write(image)
+        if b"Failed to write" in said[0] or b"ould not write" in said[0]:
+            self._failed = True
+            first = said[0].decode("utf-8", "replace").strip().splitlines()[0].split("FFmpeg:")[-1].strip()
+            raise OutputError(f"video {self.path}: frame {self.frames_written + 1} could not be written (FFmpeg: "
+                              f"{first}); the {self.frames_written} frames before are in {self.partial}")
         self.frames_written += 1
 
     def close(self) -> None:
@@ -183,12 +193,15 @@ class AnnotatedVideoWriter:
             return
         self._writer.release()
         self._writer = None
+        if getattr(self, "_failed", False):  # a frame was lost: the partial file stays, the target too
+            return
         if not self.frames_written:
             self.partial.unlink(missing_ok=True)
             return
         try:
             os.chmod(self.partial, 0o644)
             os.replace(self.partial, self.path)
+            self.committed = True
         except OSError as exc:
             kept = f"; its {self.frames_written} frames are in {self.partial}" if self.partial.exists() else ""
             raise OutputError(f"video {self.path} cannot be written ({exc.strerror or exc}){kept}") from None
