@@ -236,3 +236,12 @@ def test_bench_says_what_it_leaves_out_and_refuses_bad_folders_and_flags(tmp_pat
         tsv.write_text(table)
         code, _, err = run(args + ["--out", tmp_path / "r3", "--attributes", tsv], capfd)
         assert code == 2 and message in one_line_error(err)
+
+
+def test_a_fine_tuning_of_minutes_is_refused_before_init():
+    """Issue 29 case 30: init_iterations=10000 with 10000 negatives spent over a minute in init, silently."""
+    with pytest.raises(ConfigError, match=r"init fine-tuning's iterations x samples is 10000 x 10010"):
+        make_tracker("caf[autoencoder.init_iterations=10000,autoencoder.init_negatives=10000]")
+    with pytest.raises(ConfigError, match="online fine-tuning"):
+        make_tracker("caf[autoencoder.iterations=10000,autoencoder.num_negatives=1000]")
+    assert make_tracker("caf[autoencoder.init_iterations=5000]").config.autoencoder.init_iterations == 5000

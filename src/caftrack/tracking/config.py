@@ -302,6 +302,11 @@ class UpdateConfig(Section):
     learn_when_vouched: bool = setting(False)
 
 
+#: the most sample-iterations one fine-tuning may ask for (iterations x samples): 10,000 x 10,100
+#: used to spend minutes in ``init`` with nothing shown (issue 29 case 30)
+MAX_TUNE_WORK = 1_000_000
+
+
 @dataclass(frozen=True)
 class AutoencoderConfig(Section):
     """The paper's two classifiers: offline-trained encoder + sigmoid unit, fine-tuned online
@@ -370,6 +375,14 @@ class AutoencoderConfig(Section):
     keep_first_positives: bool = setting(False)
 
     def check(self) -> None:
+        for what, iterations, samples in (
+                ("init", self.init_iterations, self.init_positives + self.init_negatives),
+                ("online", self.iterations, self.num_positives + self.num_negatives
+                 + (self.init_positives if self.keep_first_positives else 0))):
+            if iterations * samples > MAX_TUNE_WORK:
+                raise ConfigError(f"autoencoder: the {what} fine-tuning's iterations x samples is {iterations} x "
+                                  f"{samples} = {iterations * samples:,}, at most {MAX_TUNE_WORK:,} (the default "
+                                  f"first frame is 50 x 110; at the bound a fine-tuning takes about 10 s)")
         # a negative is redrawn while both shifts are within min_shift x size, shifts ~ N(0, (size/spread)^2):
         # beyond 3 std the rejection sampling would run for ever (DLT's 0.25 x 8 = 2 std)
         if self.negative_min_shift * self.negative_spread > 3.0:
