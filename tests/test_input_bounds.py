@@ -245,3 +245,35 @@ def test_a_fine_tuning_of_minutes_is_refused_before_init():
     with pytest.raises(ConfigError, match="online fine-tuning"):
         make_tracker("caf[autoencoder.iterations=10000,autoencoder.num_negatives=1000]")
     assert make_tracker("caf[autoencoder.init_iterations=5000]").config.autoencoder.init_iterations == 5000
+
+
+def test_new_user_stumbles(tmp_path, capfd):
+    """Issue 29's new-user list: -h, bare caftrack, bench's default tracker, --box 1_00, export
+    --seed -1, one gray JPEG among colour frames."""
+    code, so, _ = run(["-h"], capfd)
+    assert code == 0 and "Commands:" in so
+    code, so, _ = run(["track", "-h"], capfd)
+    assert code == 0 and "--box" in so
+    code, so, err = run([], capfd)
+    assert code == 0 and "Commands:" in so + err
+    code, so, _ = run(["bench", "--help"], capfd)
+    assert "[default: caf-plus]" in " ".join(so.split())  # as track and vot
+    code, _, err = run(["track", CLIP / "img", "--box", "1_00,20,30,40"], capfd)
+    assert code == 2 and "is not 4 numbers" in one_line_error(err)
+    code, _, err = run(["export", tmp_path, "--out", tmp_path / "x", "--seed", -1], capfd)
+    assert code == 2 and "-1 is not in the range x>=0" in one_line_error(err)
+    # a gray JPEG among colour ones is tracked, as bench tracks it
+    import shutil
+
+    import cv2
+
+    from caftrack.io.frames import open_source
+
+    seq = tmp_path / "mixed"
+    seq.mkdir()
+    for i in range(1, 4):
+        shutil.copy(CLIP / "img" / f"{i:04d}.jpg", seq / f"{i:04d}.jpg")
+    img = cv2.imread(str(seq / "0002.jpg"), cv2.IMREAD_GRAYSCALE)
+    cv2.imwrite(str(seq / "0002.jpg"), img)
+    frames = list(open_source(seq))
+    assert [f.shape for f in frames] == [frames[0].shape] * 3 and frames[0].ndim == 3

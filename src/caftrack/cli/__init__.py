@@ -38,7 +38,7 @@ class LazyGroup(click.Group):
         return getattr(importlib.import_module(module), attr)
 
 
-@click.group(cls=LazyGroup)
+@click.group(cls=LazyGroup, context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(package_name="caftrack")
 def cli() -> None:
     """CAF tracker (Xin, Du, Shi 2019) and OTB benchmark toolkit."""
@@ -57,9 +57,9 @@ def main(argv: list[str] | None = None) -> int:
     except click.exceptions.Abort:
         click.echo("caftrack: aborted", err=True)
         return 130
-    except click.exceptions.NoArgsIsHelpError as exc:
+    except click.exceptions.NoArgsIsHelpError as exc:  # bare `caftrack`: the help, as `caftrack -h` gives it
         exc.show()
-        return exc.exit_code
+        return 0 if exc.ctx is not None and exc.ctx.parent is None else exc.exit_code
     except click.UsageError as exc:  # a bad option value or a missing argument: one line too
         where = exc.ctx.command_path if exc.ctx is not None else "caftrack"
         msg = " ".join(exc.format_message().split())

@@ -12,6 +12,7 @@ from pathlib import Path
 import click
 
 from ..foundation.errors import CaftrackError, DatasetError
+from ..registry import RECOMMENDED
 
 
 @click.command("bench")
@@ -19,7 +20,7 @@ from ..foundation.errors import CaftrackError, DatasetError
               help="OTB sequences folder (<Seq>/img, groundtruth_rect.txt).")
 @click.option("--subset", default="available", show_default=True,
               help="otb2013, otb100, available, or a comma list of sequence names.")
-@click.option("--trackers", default="caf", show_default=True,
+@click.option("--trackers", default=RECOMMENDED, show_default=True,
               help="Comma list of registry names (caf, caf-plus, opencv-kcf, ...) or variants with CAFConfig "
                    "overrides, e.g. 'caf[particles.num_particles=600]'.")
 @click.option("--out", "runs", required=True, type=click.Path(path_type=Path), help="Run folder RUNS.")

@@ -14,7 +14,7 @@ import click
 @click.option("--format", "fmt", type=click.Choice(["got10k", "pysot", "otb"]), required=True, help="Target layout.")
 @click.option("--out", required=True, type=click.Path(path_type=Path), help="Folder to write <tracker>/... into.")
 @click.option("--trackers", default=None, help="Comma list of tracker folders of RUNS (default: all).")
-@click.option("--seed", default=0, show_default=True, type=int, help="Which seed's results.")
+@click.option("--seed", default=0, show_default=True, type=click.IntRange(min=0), help="Which seed's results.")
 def export(runs, fmt, out, trackers, seed):
     """Copy the results of RUNS into OUT in the got10k or pysot-toolkit layout."""
     from ..bench.formats import export_run

@@ -47,7 +47,8 @@ DEFAULT_TRACKER = RECOMMENDED
                    "network only (the paper's tracker: with --tracker caf).")
 @click.option("--weights", type=click.Path(dir_okay=False, path_type=Path), default=None,
               help="Network weights (.safetensors). Default: the weights shipped with caftrack.")
-@click.option("--particles", type=click.IntRange(min=2), default=None, help="Number of particles (paper: 1000).")
+@click.option("--particles", type=click.IntRange(min=2), default=None,
+              help="Number of particles (paper: 1000; caf needs at least 15, Eq. 2's top 10% being 2 or more).")
 @click.option("--frames", "max_frames", type=click.IntRange(min=1), default=None,
               help="Track only the first N frames.")
 def track(source, box_text, out, video, log, tracker_name, seed, fusion, weights, particles, max_frames):

@@ -10,6 +10,7 @@ library adds or subtracts 1.
 from __future__ import annotations
 
 import math
+import re
 from typing import Iterable, Sequence
 
 import numpy as np
@@ -40,11 +41,14 @@ def as_box(values: Iterable[float]) -> Box:
 def parse_box(text: str) -> Box:
     """Parse ``"x,y,w,h"`` (commas, tabs or spaces) into a 0-based box."""
     parts = [p for p in text.replace("\t", ",").replace(" ", ",").split(",") if p]
-    try:
-        nums = [float(p) for p in parts]
-    except ValueError:
-        raise BoxError(f"box {text!r} is not 4 numbers x,y,w,h") from None
-    return as_box(nums)
+    if not all(_NUMBER.fullmatch(p) for p in parts):  # float() also takes '1_00' (= 100)
+        raise BoxError(f"box {text!r} is not 4 numbers x,y,w,h")
+    return as_box([float(p) for p in parts])
+
+
+#: a decimal number as a box is written, without digit separators; nan and inf pass here and are
+#: refused by :func:`as_box`'s finiteness check, which names them
+_NUMBER = re.compile(r"[+-]?((\d+(\.\d*)?|\.\d+)([eE][+-]?\d+)?|nan|inf|infinity)", re.IGNORECASE)
 
 
 def validate_box(box: Sequence[float], frame_shape: tuple[int, ...] | None = None) -> Box:

@@ -196,6 +196,10 @@ class ImageFolderSource(FrameSource):
         first_shape = None
         for i in range(len(self.files)):
             frame = self.read_frame(i)
+            if first_shape is not None and len(first_shape) == 3 and frame.ndim == 2 \
+                    and frame.shape == first_shape[:2]:
+                # one gray image among colour frames (a JPEG saved gray): given as BGR, as the benchmark does
+                frame = cv2.cvtColor(frame, cv2.COLOR_GRAY2BGR)
             first_shape = self._check_shape(frame, first_shape, i, str(self.files[i]))
             yield frame
 
