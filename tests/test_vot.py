@@ -285,6 +285,12 @@ def test_check_line_grammar():
     assert check_line(b'@@TRAX:frame "with \\"quote\\".jpg"').arguments == ['with "quote".jpg']
     assert check_line(b"@@TRAX:quit") == ("quit", [], {})
     assert check_line(b'@@TRAX:initialize ') == ("initialize", [], {})  # TraX 4: reset the objects
+    # an '=' after text that is no property key is data, as libtrax keeps it (base64 padding, a path)
+    from caftrack.integrations.vot import _split_argument
+
+    assert _split_argument("data:image/jpeg;QUJD9k=") == ("data:image/jpeg;QUJD9k=", None)
+    assert _split_argument("image:1;1;gray8;AA==") == ("image:1;1;gray8;AA==", None)
+    assert check_line(b'@@TRAX:frame "file:///a=b.jpg" "k=v"') == ("frame", ["file:///a=b.jpg"], {"k": "v"})
     for bad, needle in (
         (b'@@TRAX:frame "unterminated', "not a TraX message"),
         (b"@@TRAX:frame bare", "not a TraX message"),
@@ -295,8 +301,6 @@ def test_check_line_grammar():
         (b'@@TRAX:state "1,2,3,4"', "unknown TraX command 'state'"),
         (b"\xff\xfe", "not UTF-8"),
         (b'frame "x"', "not a TraX message"),
-        # libtrax reads "file:///a=" as a property key, fails, and drops the line: the client would wait for ever
-        (b'@@TRAX:frame "file:///a=b.jpg"', "has an '=' after 'file:///a'"),
     ):
         with pytest.raises(ValueError, match=re.escape(needle)):
             check_line(bad)
@@ -654,3 +658,50 @@ def test_vot_sequence_values_are_written_as_the_toolkit_reads_them(tmp_path):
         _short_vot_sequence(tmp_path / "t", 4, values={"anchor": [1, 0, 0]})
     with pytest.raises(DatasetError, match="value name '../x' is not a file name"):
         _short_vot_sequence(tmp_path / "u", 4, values={"../x": anchor})
+
+
+def test_the_toolkits_own_client_sends_every_image_kind(tmp_path):
+    """Issue 29 case 5: vot-trax's ``trax.client.Client`` (what vot-toolkit's runtime drives) sending
+    a ``data:`` JPEG buffer or an ``image:`` gray8 / rgb memory image was refused for about two image
+    sizes in three: the base64 padding's '=' tripped the guard (libtrax keeps it as data). Every kind
+    the client can send, at three sizes (every padding), is initialised and tracked on."""
+    _need_trax()
+    import cv2
+    from trax.client import Client
+    from trax.image import BufferImage, FileImage, MemoryImage
+    from trax.region import Rectangle
+
+    err = open(tmp_path / "server.err", "w")
+    p = subprocess.Popen(_server_cmd("--tracker", "opencv-kcf"), stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                         stderr=err)
+    try:
+        client = Client(stream=(p.stdin.fileno(), p.stdout.fileno()), timeout=30, log=lambda *a: None)
+        assert set(client.image_formats) >= {"path", "memory", "buffer"}
+        frame = cv2.imread(str(CLIP / "img" / "0001.jpg"))
+        paddings = set()
+        # (w, h) with every base64 padding of the gray image (0, 1, 2 '='). Not 78, 82 or 86 x 60: on
+        # memory-image lines of those sizes libtrax 4.0.2's own server corrupts its heap ("malloc():
+        # invalid next size"), with or without caftrack's guard; see docs/threat-model.md
+        for width, height in ((81, 60), (80, 61), (79, 61)):
+            crop = np.ascontiguousarray(frame[:height, :width])
+            ok, jpeg = cv2.imencode(".jpg", crop)
+            path = tmp_path / f"a=b-{width}x{height}.jpg"  # an '=' in a path is data too
+            cv2.imwrite(str(path), crop)
+            gray = cv2.cvtColor(crop, cv2.COLOR_BGR2GRAY)
+            # base64 pads with (3 - bytes % 3) % 3 '=': each width gives the buffers other paddings
+            paddings |= {(3 - n % 3) % 3 for n in (len(jpeg), gray.size, crop.size)}
+            images = (BufferImage.create(bytes(jpeg)), MemoryImage.create(gray),
+                      MemoryImage.create(np.ascontiguousarray(crop[:, :, ::-1])), FileImage.create(str(path)))
+            for image in images:
+                objects, _ = client.initialize({"color": image}, [(Rectangle.create(10, 10, 20, 20), {})], {})
+                assert objects[0][0].bounds() == pytest.approx((10, 10, 20, 20))
+                objects, _ = client.frame({"color": image}, {}, [])  # as vot-toolkit's runtime updates
+                assert len(objects) == 1
+        assert paddings >= {0, 1, 2}  # every base64 padding was sent
+        client.quit()
+        assert p.wait(30) == 0
+    finally:
+        if p.poll() is None:
+            p.kill()
+        err.close()
+    assert "client quit after 24 frames" in (tmp_path / "server.err").read_text()

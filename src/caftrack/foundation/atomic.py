@@ -85,23 +85,31 @@ def atomic_write_text(path: str | os.PathLike, text: str, *, mkdir: bool = False
     return path
 
 
+def _mode(path: Path, failed: str, follow: bool) -> int | None:
+    """``path``'s file mode (of what a link points to with ``follow``, else of the link), None when
+    nothing is there; any other failure is an :class:`OutputError` beginning with ``failed``."""
+    try:
+        return (os.stat(path) if follow else os.lstat(path)).st_mode
+    except (FileNotFoundError, NotADirectoryError):
+        return None
+    except OSError as exc:
+        raise OutputError(f"{failed}: {exc.strerror or exc}") from None
+
+
 def check_target(path: str | os.PathLike, what: str = "output") -> None:
     """Refuse a target that is not a regular file where one already exists (a character device
     such as ``/dev/null``, a FIFO, a socket: :func:`os.replace` would put a regular file in its
     place) or that is a folder: an :class:`OutputError` naming it. A missing target, or a
     symbolic link to a regular file, passes (the link itself is what a commit replaces)."""
     path = Path(path)
-    try:
-        st = os.stat(path)
-    except (FileNotFoundError, NotADirectoryError):  # not there (yet): creating it says what is wrong
+    mode = _mode(path, f"{what} {path} cannot be written", follow=True)
+    if mode is None:  # not there (yet): creating it says what is wrong
         return
-    except OSError as exc:
-        raise OutputError(f"{what} {path} cannot be written: {exc.strerror or exc}") from None
-    if stat.S_ISDIR(st.st_mode):
+    if stat.S_ISDIR(mode):
         raise OutputError(f"{what} {path} cannot be written: it is a folder")
-    if not stat.S_ISREG(st.st_mode):
-        kind = ("a character device" if stat.S_ISCHR(st.st_mode) else "a block device" if stat.S_ISBLK(st.st_mode)
-                else "a FIFO" if stat.S_ISFIFO(st.st_mode) else "a socket" if stat.S_ISSOCK(st.st_mode)
+    if not stat.S_ISREG(mode):
+        kind = ("a character device" if stat.S_ISCHR(mode) else "a block device" if stat.S_ISBLK(mode)
+                else "a FIFO" if stat.S_ISFIFO(mode) else "a socket" if stat.S_ISSOCK(mode)
                 else "not a regular file")
         raise OutputError(f"{what} {path} is {kind}: caftrack writes its outputs as regular files and never "
                           "replaces a special file; give a file path")
@@ -111,15 +119,12 @@ def clear_link(path: Path, what: str) -> None:
     """A symbolic link (or any non-regular file) left where a partial file goes is removed (the
     link itself, never what it points to), so that the partial file is created fresh in the
     folder; a folder there is refused."""
-    try:
-        st = os.lstat(path)
-    except FileNotFoundError:
+    mode = _mode(path, f"{what}: {path} cannot be checked", follow=False)
+    if mode is None:
         return
-    except OSError as exc:
-        raise OutputError(f"{what}: {path} cannot be checked: {exc.strerror or exc}") from None
-    if stat.S_ISDIR(st.st_mode):
+    if stat.S_ISDIR(mode):
         raise OutputError(f"{what}: {path} is a folder where its partial file goes: move it away")
-    if not stat.S_ISREG(st.st_mode):
+    if not stat.S_ISREG(mode):
         try:
             os.unlink(path)
         except OSError as exc:

@@ -135,20 +135,25 @@ def shown(text: str, limit: int = SHOWN) -> str:
 
 def _split_argument(raw: str) -> tuple[str, str | None]:
     """A quoted argument's text as libtrax reads it: ``(text, None)`` for a positional argument,
-    ``(key, value)`` for a property (an unescaped ``=`` after a valid key)."""
+    ``(key, value)`` for a property (an unescaped ``=`` after a valid key). An ``=`` after text that
+    is not a key (``data:...9k=``, base64 padding; ``file:///a=b.jpg``) is part of a positional
+    argument, as libtrax reads it (measured: its server tracks such frames)."""
     key: list[str] = []
     value: list[str] | None = None
+    data = False
     i = 0
     while i < len(raw):
         c = raw[i]
         if c == "\\" and i + 1 < len(raw):
             i += 1
             c = "\n" if raw[i] == "n" else raw[i]
-        elif c == "=" and value is None:
+        elif c == "=" and value is None and not data:
             k = "".join(key)
-            if not _KEY.fullmatch(k):
-                raise ValueError(f"argument {shown(raw)} has an '=' after {shown(k)}, which is not a property key "
-                                 "(letters, digits, '.', '_'): libtrax would drop the whole line")
+            if not _KEY.fullmatch(k):  # base64 padding of a data: or image: argument, a path with '='
+                data = True  # libtrax keeps it, and the rest of the argument, as data (issue 29 case 5)
+                key.append(c)
+                i += 1
+                continue
             value = []
             i += 1
             continue
