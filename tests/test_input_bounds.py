@@ -277,3 +277,49 @@ def test_new_user_stumbles(tmp_path, capfd):
     cv2.imwrite(str(seq / "0002.jpg"), img)
     frames = list(open_source(seq))
     assert [f.shape for f in frames] == [frames[0].shape] * 3 and frames[0].ndim == 3
+
+
+def test_messages_that_say_where_and_what_to_do(tmp_path, capfd):
+    """Issue 29's new-user list: a URL source was mangled ('http:/127.0.0.1:9/x.mp4 does not exist'); a
+    NaN first ground-truth box named no file or line; an OTB-named folder with fewer frames did not say
+    why; report after its manifest's root vanished said only 'pass --root'."""
+    code, _, err = run(["track", "http://127.0.0.1:9/x.mp4", "--box", "1,2,3,4"], capfd)
+    assert code == 2 and "source http://127.0.0.1:9/x.mp4 is a URL" in one_line_error(err)
+    from test_cli_track import copy_clip
+
+    seq = copy_clip(tmp_path, 3)
+    gt = seq / "groundtruth_rect.txt"
+    gt.write_text("nan,2,3,4\n" + "\n".join(gt.read_text().splitlines()[1:]) + "\n")
+    code, _, err = run(["track", seq], capfd)
+    line = one_line_error(err)
+    assert code == 2 and f"{gt} line 1" in line and "give --box" in line
+    otb_named = tmp_path / "Deer"  # OTB's Deer has 71 frames
+    seq.rename(otb_named)
+    gt = otb_named / "groundtruth_rect.txt"
+    gt.write_text("\n".join((CLIP / "groundtruth_rect.txt").read_text().splitlines()[:3]) + "\n")
+    code, _, err = run(["track", otb_named], capfd)
+    assert code == 2 and "rename the folder" in one_line_error(err)
+    root = write_dataset(tmp_path / "data", n_frames=3, names=["SynA"])
+    runs = tmp_path / "runs"
+    code, _, err = run(["bench", "--root", root, "--subset", "SynA", "--trackers", "opencv-kcf", "--out", runs,
+                        "--no-progress"], capfd)
+    assert code == 0, err
+    root.rename(tmp_path / "moved")
+    code, _, err = run(["report", runs, "--out", tmp_path / "rep", "--no-plots", "--no-html"], capfd)
+    line = one_line_error(err)
+    assert code == 2 and f"the sequences root {root}" in line and "is not a folder" in line and "--root" in line
+
+
+def test_stale_keeps_every_generation(tmp_path):
+    """Issue 29's new-user list: stale/ kept only the last generation of a job rerun twice."""
+    from caftrack.bench.layout import JobFiles
+
+    files = JobFiles.of(tmp_path, "opencv-kcf", "SynA", 0)
+    files.folder.mkdir(parents=True)
+    for generation in ("first", "second", "third"):
+        files.results.write_text(f"{generation}\n")
+        files.set_aside()
+        assert not files.results.exists()
+    stale = files.stale
+    assert (stale / "SynA.txt").read_text() == "third\n"
+    assert (stale / "SynA.txt.1").read_text() == "first\n" and (stale / "SynA.txt.2").read_text() == "second\n"

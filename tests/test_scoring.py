@@ -214,9 +214,12 @@ def test_cli_score_bad_input_exits_2_with_one_line(bench, capsys):
     rc = main(["score", str(bench / "no_such_dir")])
     err = capsys.readouterr().err
     assert rc == 2 and len(err.strip().splitlines()) == 1 and "no_such_dir" in err
-    rc = main(["score", str(bench / "results" / "Trk")])  # default subset otb2013: Basketball missing
+    rc = main(["score", str(bench / "results" / "Trk"), "--subset", "otb2013"])  # Basketball missing
     err = capsys.readouterr().err
     assert rc == 2 and len(err.strip().splitlines()) == 1 and "Basketball" in err
+    # the default, as bench's: what is there (issue 29: scoring your own folder failed on Basketball)
+    rc = main(["score", str(bench / "results" / "Trk"), "--json"])
+    assert rc == 0 and json.loads(capsys.readouterr().out)["overall"]["n_sequences"] == 1
     lonely = bench / "a" / "b" / "Trk"
     lonely.mkdir(parents=True)
     rc = main(["score", str(lonely)])

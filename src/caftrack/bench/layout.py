@@ -17,7 +17,8 @@ Layout::
     RUNS/<tracker>/<Seq>.error.txt       the traceback of a failed job (removed when it succeeds)
     RUNS/<tracker>/.<Seq>.txt.partial    local executors: the boxes of a running job, flushed per
                                          frame (left by a failed or killed job until it reruns)
-    RUNS/<tracker>/stale/<Seq>.*         the files of a job that was rerun (damaged or stale)
+    RUNS/<tracker>/stale/<Seq>.*         the files of a job that was rerun (damaged or stale); earlier
+                                         generations as <file>.1, <file>.2, ... (oldest first)
     RUNS/<tracker>/seed-<k>/<Seq>.*      the same files for seed k >= 1
 
 So ``RUNS/<tracker>`` is an ordinary OTB results folder (what ``caftrack score`` and published
@@ -41,6 +42,7 @@ so nothing a job writes lands outside ``RUNS``:
 from __future__ import annotations
 
 import hashlib
+import glob
 import json
 import os
 import platform
@@ -176,7 +178,12 @@ class JobFiles:
         present = [p for p in self.outputs() if p.exists()]
         self.stale.mkdir(parents=True, exist_ok=True)
         for p in present:
-            os.replace(p, self.stale / p.name)
+            kept = self.stale / p.name
+            if kept.exists():  # an earlier generation: kept as <name>.1, .2, ... (oldest first), not replaced
+                n = 1 + max([int(q.name.rsplit(".", 1)[1]) for q in self.stale.glob(f"{glob.escape(p.name)}.*")
+                             if q.name.rsplit(".", 1)[1].isdecimal()] or [0])
+                os.replace(kept, self.stale / f"{p.name}.{n}")
+            os.replace(p, kept)
 
     def remove_leftovers(self) -> None:
         """Delete what an interrupted run of this job left (``.<Seq>.*.tmp``, ``.<Seq>.txt.partial``)."""

@@ -176,7 +176,15 @@ def ground_truth(names: Iterable[str], root: Path | None, annotations: Path | No
         if annotations is not None and (annotations / f"{n}.txt").is_file():
             gts[n] = otb.annotation_ground_truth(annotations, n)
             continue
-        raise DatasetError(f"no ground truth for sequence {n}: {err or 'pass --root or --annotations'}")
+        if err is None:
+            said = []
+            if root is not None and not root.is_dir():
+                said.append(f"the sequences root {root} (from the run's manifest or --root) is not a folder")
+            if annotations is not None and not annotations.is_dir():
+                said.append(f"the annotations folder {annotations} is not a folder")
+            why = "; ".join(said) or "no sequences root or annotations folder is known"
+            err = f"{why}: pass --root FOLDER (the sequences) or --annotations FOLDER"
+        raise DatasetError(f"no ground truth for sequence {n}: {err}")
     return gts
 
 

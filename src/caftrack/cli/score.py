@@ -81,8 +81,9 @@ def _table(ts) -> str:
 @click.argument("results_dir", type=click.Path(path_type=Path))
 @click.option("--annotations", type=click.Path(path_type=Path), default=None,
               help="Folder of toolkit <Seq>.txt ground truth [default: RESULTS_DIR/../annotations].")
-@click.option("--subset", default="otb2013", show_default=True,
-              help="otb2013, otb100, available, or a comma list of sequence names.")
+@click.option("--subset", default="available", show_default=True,
+              help="available (every target with both a results file and ground truth, as bench's default), "
+                   "otb2013, otb100, or a comma list of sequence names.")
 @click.option("--attributes", type=click.Choice(["otb2013", "otb100"]), default="otb2013",
               show_default=True, help="Attribute flag table.")
 @click.option("--json", "as_json", is_flag=True, help="Print JSON: overall, per-attribute and per-sequence scores.")

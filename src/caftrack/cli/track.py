@@ -20,7 +20,7 @@ DEFAULT_TRACKER = RECOMMENDED
 
 
 @click.command("track")
-@click.argument("source", type=click.Path(path_type=Path))
+@click.argument("source", type=str)
 @click.option(
     "--box", "box_text", metavar="X,Y,W,H", default=None,
     help="Initial box in the first frame, 0-BASED pixels (the library's convention: the "

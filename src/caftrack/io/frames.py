@@ -283,7 +283,11 @@ def open_source(source: str | Path) -> FrameSource:
     :class:`~caftrack.foundation.errors.DatasetError`.
     Frames are read lazily while iterating.
     """
-    p = Path(source)
+    text = str(source)
+    if "://" in text and not text.startswith("file://"):
+        raise FrameError(f"source {text} is a URL: caftrack reads image folders and video files, not streams "
+                         "or URLs (download it first)")
+    p = Path(text[len("file://"):] if text.startswith("file://") else text)
     if not p.exists():
         raise FrameError(f"source {p} does not exist")
     if p.is_dir():

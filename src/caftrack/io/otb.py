@@ -307,7 +307,9 @@ def ope_ground_truth(name: str, gt: np.ndarray, path: str | os.PathLike, first_i
     if len(gt) != n_expected:
         raise FrameRangeError(
             f"sequence {name}: {path} has {len(gt)} boxes, the benchmark expects {n_expected} "
-            f"(frames {start}-{end})"
+            f"(frames {start}-{end}): a folder named like an OTB target is read with the benchmark's frame "
+            f"range; to track a folder of your own under this name, rename the folder (any other name "
+            f"takes all its images and one box per image)"
         )
     return gt[ope - start:]
 

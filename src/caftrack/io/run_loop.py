@@ -185,6 +185,7 @@ def run_tracker(
     """
     from tqdm import tqdm
 
+    from_truth = box is None
     if box is None:
         if source.init_box is None:
             raise BoxError(f"no initial box: give --box x,y,w,h (source {source.name} has no ground truth)")
@@ -206,7 +207,14 @@ def run_tracker(
             first = next(frames)
         except StopIteration:
             raise FrameError(f"source {source.name} yielded no frames") from None
-        init_box: Box = validate_box(box, first.shape)
+        try:
+            init_box: Box = validate_box(box, first.shape)
+        except BoxError as exc:
+            if not from_truth:
+                raise
+            files = getattr(source, "annotation_files", ())
+            where = f"{files[0]} line 1" if len(files) == 1 else f"{source.name}'s first ground-truth line"
+            raise BoxError(f"the first ground-truth box ({where}): {exc}; fix the line or give --box x,y,w,h") from None
 
         try:
             total = len(source)
