@@ -41,8 +41,8 @@ so nothing a job writes lands outside ``RUNS``:
 
 from __future__ import annotations
 
-import hashlib
 import glob
+import hashlib
 import json
 import os
 import platform
