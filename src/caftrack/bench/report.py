@@ -166,7 +166,7 @@ def ground_truth(names: Iterable[str], root: Path | None, annotations: Path | No
     toolkit ``annotations`` folder (:func:`caftrack.io.otb.annotation_ground_truth`)."""
     gts = {}
     for n in names:
-        err: CaftrackError | None = None
+        err: CaftrackError | str | None = None
         if root is not None and root.is_dir():
             try:
                 gts[n] = otb.load_target(root, n, annotations)[1]

@@ -212,7 +212,7 @@ def run_tracker(
         except BoxError as exc:
             if not from_truth:
                 raise
-            files = getattr(source, "annotation_files", ())
+            files: tuple[Path, ...] = tuple(getattr(source, "annotation_files", ()))
             where = f"{files[0]} line 1" if len(files) == 1 else f"{source.name}'s first ground-truth line"
             raise BoxError(f"the first ground-truth box ({where}): {exc}; fix the line or give --box x,y,w,h") from None
 
