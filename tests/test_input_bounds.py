@@ -253,7 +253,7 @@ def test_new_user_stumbles(tmp_path, capfd):
     code, so, _ = run(["-h"], capfd)
     assert code == 0 and "Commands:" in so
     code, so, _ = run(["track", "-h"], capfd)
-    assert code == 0 and "--box" in so
+    assert code == 0 and "--box" in so and "caf needs at least 15" in " ".join(so.split())
     code, so, err = run([], capfd)
     assert code == 0 and "Commands:" in so + err
     code, so, _ = run(["bench", "--help"], capfd)
