@@ -175,3 +175,12 @@ def test_a_video_that_cannot_be_written_is_an_error_and_keeps_the_old_one(tmp_pa
     line = one_line_error(res.stderr)
     assert f"video {video}: frame" in line and "could not be written" in line and ".v.mp4.partial.mp4" in line
     assert video.read_bytes() == b"an older video"
+
+
+def test_vot_log_onto_a_fifo_is_refused(tmp_path):
+    from caftrack.integrations.vot import _FrameLog
+
+    fifo = tmp_path / "log.csv"
+    os.mkfifo(fifo)
+    with pytest.raises(OutputError, match="is a FIFO"):
+        _FrameLog(fifo, ("gray",))

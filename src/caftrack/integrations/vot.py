@@ -487,9 +487,11 @@ class _FrameLog:
         self._names = names
         if path is None:
             return
+        from ..foundation.atomic import check_target
         from ..io.track_log import header_line
 
         p = Path(path)
+        check_target(p, "--log")  # a FIFO or device would block or be appended to for ever
         p.parent.mkdir(parents=True, exist_ok=True)
         header = header_line(names)
         if p.is_file() and p.stat().st_size:
