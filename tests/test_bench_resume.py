@@ -189,13 +189,15 @@ def test_subset_available_names_the_folders_it_skipped(data, tmp_path, capsys):
     assert main(["bench", "--root", str(root), "--trackers", "opencv-kcf", "--out", str(tmp_path / "r"),
                  "--no-progress"]) == 0
     cap = capsys.readouterr()
-    assert "1 jobs: 1 ran" in cap.out
-    assert "skipped 2 folder(s)" in cap.err and "SynB (not an OTB-2013 / OTB-100 target name (run it with " \
-        "--subset SynB))" in cap.err and "notes (no img/ folder" in cap.err
+    # an OTB-style folder of any name is a sequence too (issue 31): BlurCar1 and SynB run
+    assert "2 jobs: 2 ran" in cap.out
+    assert "skipped 1 folder(s)" in cap.err and "notes (no img/ folder" in cap.err
+    assert (tmp_path / "r" / "opencv-kcf" / "SynB.txt").is_file()
+    (root / "SynB" / "groundtruth_rect.txt").unlink()
     shutil.rmtree(root / "BlurCar1")
     assert main(["bench", "--root", str(root), "--trackers", "opencv-kcf", "--out", str(tmp_path / "r2")]) == 2
     err = capsys.readouterr().err
-    assert "no sequences to run" in err and "SynB: not an OTB-2013" in err
+    assert "no sequences to run" in err and "SynB: no groundtruth_rect" in err
 
 
 def test_report_names_the_tracker_and_file_of_a_damaged_result(data, reference, tmp_path, capsys):

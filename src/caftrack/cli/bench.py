@@ -19,7 +19,8 @@ from ..registry import RECOMMENDED
 @click.option("--root", required=True, type=click.Path(path_type=Path),
               help="OTB sequences folder (<Seq>/img, groundtruth_rect.txt).")
 @click.option("--subset", default="available", show_default=True,
-              help="otb2013, otb100, available, or a comma list of sequence names.")
+              help="available (every OTB-style folder under --root, any name: img/ and a ground truth), "
+                   "otb2013, otb100, or a comma list of sequence names.")
 @click.option("--trackers", default=RECOMMENDED, show_default=True,
               help="Comma list of registry names (caf, caf-plus, opencv-kcf, ...) or variants with CAFConfig "
                    "overrides, e.g. 'caf[particles.num_particles=600]'.")

@@ -174,7 +174,8 @@ def otb_names(subset: str | Iterable[str] = "otb2013", root: str | os.PathLike |
             names, skipped = available_targets(root)
             if not names:
                 why = "; ".join(f"{d}: {r}" for d, r in skipped.items())
-                raise DatasetError(f"no sequences to run: {root} holds no OTB-2013 / OTB-100 sequence folder"
+                raise DatasetError(f"no sequences to run: {root} holds no OTB-style sequence folder (img/ and a "
+                                   "ground truth)"
                                    + (f" (skipped {why})" if why else ""))
             return names
         items: list = key.split(",")
@@ -256,10 +257,12 @@ def ground_truth_file(folder: str | os.PathLike) -> Path | None:
 
 
 def available_targets(root: str | os.PathLike | None) -> tuple[list[str], dict[str, str]]:
-    """The OTB-2013 / OTB-100 targets with a folder under ``root``, in benchmark order, and the
-    other sub-folders of ``root`` with the reason each was skipped (``{folder: reason}``).
+    """The sequences under ``root``: the OTB-2013 / OTB-100 targets with a folder there, in benchmark
+    order, then every other OTB-style folder (``img/`` and a ground truth, in the folder or in an
+    ``annotations`` folder beside it) by name, as its own sequence with all its annotated frames; and
+    the sub-folders skipped, with the reason (``{folder: reason}``).
 
-    A folder counts when its name is a target's (``Jogging`` holds Jogging-1 and Jogging-2);
+    A folder of an OTB target's name holds that target (``Jogging`` holds Jogging-1 and Jogging-2);
     hidden folders and ``annotations`` are not sequences and are not reported.
     """
     if root is None:
@@ -274,14 +277,18 @@ def available_targets(root: str | os.PathLike | None) -> tuple[list[str], dict[s
             names.append(n)
             used.add(folder)
     skipped = {}
+    own = []  # OTB-style folders of any other name: all their images, one ground-truth box each
     for d in sorted((p for p in root.iterdir() if p.is_dir()), key=lambda p: natural_key(p.name)):
         if d.name in used or d.name.startswith(".") or d.name in NOT_SEQUENCES:
             continue
         if not (d / "img").is_dir():
             skipped[d.name] = "no img/ folder: not an OTB sequence"
+        elif ground_truth_file(d) is None and not any((a / f"{d.name}.txt").is_file()
+                                                      for a in annotation_folders(root)):
+            skipped[d.name] = "no groundtruth_rect*.txt and no annotations/<name>.txt"
         else:
-            skipped[d.name] = f"not an OTB-2013 / OTB-100 target name (run it with --subset {d.name})"
-    return names, skipped
+            own.append(d.name)
+    return names + own, skipped
 
 
 # ----------------------------------------------------------------------------- frame ranges
