@@ -46,7 +46,6 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 
 from speed import find_sequence, header  # noqa: E402
 
-from caftrack.foundation.cpu import features_line  # noqa: E402
 from caftrack.registry import make_tracker, split_top_level  # noqa: E402
 
 #: the encoder and sigmoid unit of one auto-encoder classifier (Fig. 2): multiply-adds per patch
@@ -132,8 +131,7 @@ def main() -> None:
     ap.add_argument("--frames", type=int, default=300)
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args()
-    print(f"# {features_line()}")
-    header()
+    header()  # torch, threads, load, and the CPU's features line
     stages: dict[str, list[float]] = defaultdict(list)
     n_frames = updates = 0
     tracker = None

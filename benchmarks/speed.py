@@ -45,7 +45,7 @@ sys.path.insert(0, str(ROOT / "src"))
 
 from caftrack.bench.datasets import load_folder_sequence, load_otb_sequence  # noqa: E402
 from caftrack.foundation.boxes import iou_many  # noqa: E402
-from caftrack.foundation.cpu import bfloat16_is_native, features_line  # noqa: E402
+from caftrack.foundation.cpu import features_line  # noqa: E402
 from caftrack.foundation.openmp_spin import shorten_openmp_spin  # noqa: E402
 from caftrack.registry import make_tracker, split_top_level  # noqa: E402
 
@@ -83,7 +83,6 @@ def header() -> None:
     print(f"# torch {torch.__version__}, threads={torch.get_num_threads()}, "
           f"cpu={platform.processor() or platform.machine()}, "
           f"cores={os.cpu_count()}, load average={os.getloadavg()[0]:.2f}, "
-          f"bfloat16 units={'yes' if bfloat16_is_native() else 'no (emulated)'}, "
           f"GOMP_SPINCOUNT={os.environ.get('GOMP_SPINCOUNT', 'unset')}"
           f"{' (caftrack set it)' if shorten_openmp_spin() else ''}")
     print(f"# {features_line()}")

@@ -154,13 +154,13 @@ PRIME_ON_FIRST_FRAME = frozenset({"kcf", "csk", "mosse"})
 #: classification score of the best cell, in [0, 1]); the others report 1.0 / 0.0.
 SCORED = frozenset({"nano"})
 
-#: kind -> the smallest box ``(w, h)`` in whole pixels, inside the frame, that OpenCV's tracker
-#: takes (module docstring: measured; smaller boxes hang in ``init`` or raise ``cv2.error``)
 #: the smallest frame (width, height) a kind takes: OpenCV 5.1's TLD segfaults on a 1 x 5000 frame and
 #: spins for ever on 8 x 8 (5 x 5 box), 16 x 16 (10 x 10), 24 x 24 and 32 x 32 (20 x 20) frames of a
 #: flat background; at 48 x 48 boxes of 5 to 46 px tracked (measured, issue 29 case 7)
 MIN_FRAME: dict[str, tuple[int, int]] = {"tld": (48, 48)}
 
+#: kind -> the smallest box ``(w, h)`` in whole pixels, inside the frame, that OpenCV's tracker
+#: takes (module docstring: measured; smaller boxes hang in ``init`` or raise ``cv2.error``)
 MIN_BOX: dict[str, tuple[int, int]] = {
     "mil": (5, 5), "boosting": (5, 5),  # random Haar features: no feature fits a smaller box
     "csrt": (3, 3),  # a 1-px box, or a 2-px one at the right or bottom border: an empty patch

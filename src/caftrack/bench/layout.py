@@ -41,7 +41,6 @@ so nothing a job writes lands outside ``RUNS``:
 
 from __future__ import annotations
 
-import glob
 import hashlib
 import json
 import os
@@ -180,8 +179,9 @@ class JobFiles:
         for p in present:
             kept = self.stale / p.name
             if kept.exists():  # an earlier generation: kept as <name>.1, .2, ... (oldest first), not replaced
-                n = 1 + max([int(q.name.rsplit(".", 1)[1]) for q in self.stale.glob(f"{glob.escape(p.name)}.*")
-                             if q.name.rsplit(".", 1)[1].isdecimal()] or [0])
+                n = 1
+                while (self.stale / f"{p.name}.{n}").exists():
+                    n += 1
                 os.replace(kept, self.stale / f"{p.name}.{n}")
             os.replace(p, kept)
 

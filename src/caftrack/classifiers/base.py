@@ -140,6 +140,13 @@ class Classifier:
         self.resources = resources
 
     @classmethod
+    def settings_in_force(cls, config: CAFConfig) -> dict[str, str]:
+        """Settings of ``config`` that this class resolves for the machine at hand (``{key: value}``,
+        e.g. a precision "auto"), shown in ``caftrack track``'s summary and in benchmark job
+        records; none by default."""
+        return {}
+
+    @classmethod
     def load(cls, config: CAFConfig, names: tuple[str, ...]) -> Any:
         """What the classifiers ``names`` of this class need that is loaded once per tracker
         (weights, networks); given to every instance as ``resources``. Bad files raise here."""

@@ -84,31 +84,30 @@ def warn_once(key: str, message: str) -> None:
     _logger.warning("caftrack: %s", message)
 
 
-def cpu_flags() -> set[str]:
-    """The CPU's flags from /proc/cpuinfo (Linux; an empty set elsewhere)."""
+def _cpuinfo() -> dict[str, str]:
+    """The first value of each key of /proc/cpuinfo (Linux; empty elsewhere)."""
+    out: dict[str, str] = {}
     try:
         text = Path("/proc/cpuinfo").read_text(errors="replace")
     except OSError:
-        return set()
+        return out
     for line in text.splitlines():
         key, _, value = line.partition(":")
-        if key.strip() in ("flags", "Features"):
-            return set(value.split())
-    return set()
+        out.setdefault(key.strip(), value.strip())
+    return out
+
+
+def cpu_flags() -> set[str]:
+    """The CPU's flags from /proc/cpuinfo (x86 ``flags``, Arm ``Features``; an empty set elsewhere)."""
+    info = _cpuinfo()
+    return set((info.get("flags") or info.get("Features") or "").split())
 
 
 def cpu_model() -> str:
     """The CPU's model name from /proc/cpuinfo, or the platform's processor string."""
-    try:
-        for line in Path("/proc/cpuinfo").read_text(errors="replace").splitlines():
-            key, _, value = line.partition(":")
-            if key.strip() == "model name":
-                return value.strip()
-    except OSError:
-        pass
     import platform
 
-    return platform.processor() or platform.machine()
+    return _cpuinfo().get("model name") or platform.processor() or platform.machine()
 
 
 def features_line() -> str:

@@ -522,7 +522,6 @@ class _FrameLog:
 # ----------------------------------------------------------------------------- the server
 
 
-
 def _trax_fd(name: str, mode: int) -> int:
     """The file descriptor the environment variable ``name`` (``TRAX_IN`` / ``TRAX_OUT``) names: a
     whole number of an open descriptor readable (``os.R_OK``) or writable (``os.W_OK``) as needed,
@@ -541,6 +540,7 @@ def _trax_fd(name: str, mode: int) -> int:
     if (mode == os.R_OK and access == os.O_WRONLY) or (mode == os.W_OK and access == os.O_RDONLY):
         raise CaftrackError(f"{name}={fd} is open only for {'writing' if access == os.O_WRONLY else 'reading'}")
     return fd
+
 
 def serve(
     tracker: str,

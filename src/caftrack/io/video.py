@@ -98,6 +98,8 @@ class AnnotatedVideoWriter:
         self.frames_written = 0
         #: whether :meth:`close` moved the frames onto :attr:`path`
         self.committed = False
+        #: a frame FFmpeg could not write: :meth:`close` keeps the partial file and the target
+        self._failed = False
         #: where the frames go until :meth:`close` (same suffix: OpenCV picks the container by it)
         self.partial = self.path.with_name(f".{self.path.name}.partial{self.path.suffix}")
         self._writer: cv2.VideoWriter | None = None
@@ -193,7 +195,7 @@ class AnnotatedVideoWriter:
             return
         self._writer.release()
         self._writer = None
-        if getattr(self, "_failed", False):  # a frame was lost: the partial file stays, the target too
+        if self._failed:  # a frame was lost: the partial file stays, the target too
             return
         if not self.frames_written:
             self.partial.unlink(missing_ok=True)

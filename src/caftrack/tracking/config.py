@@ -256,7 +256,8 @@ class FusionConfig(Section):
     gate_while_lost: bool = setting(False)
     #: caf-plus 0.9 (a speed setting, **gap**: the paper scores every particle with every
     #: classifier): a cascade. The classifiers named here (the auto-encoders, whose forward pass
-    #: over 300 particles was most of a frame on an AVX2 CPU) score only the ``cascade_keep``
+    #: over 300 particles was a third of a frame in float32, 2-core AMD EPYC under AVX2 caps:
+    #: docs/profile.md) score only the ``cascade_keep``
     #: particles that the other classifiers' fused confidence (Eq. 1-5 and 8 over them alone) ranks
     #: best; every other particle gets confidence 0 from them. () = every classifier scores every
     #: particle (the paper). At least Eq. (1)-(2)'s top_fraction x N particles are scored. Names
@@ -303,7 +304,9 @@ class UpdateConfig(Section):
 
 
 #: the most sample-iterations one fine-tuning may ask for (iterations x samples): 10,000 x 10,100
-#: used to spend minutes in ``init`` with nothing shown (issue 29 case 30)
+#: used to spend minutes in ``init`` with nothing shown (issue 29 case 30). At the bound (9,090 x
+#: 110) a first frame's init took 4.7-7.6 s with caf-plus's joint solver and 36-40 s with caf's
+#: autograd, on the project's 2-core AMD EPYC with and without the AVX2 caps
 MAX_TUNE_WORK = 1_000_000
 
 
@@ -382,7 +385,7 @@ class AutoencoderConfig(Section):
             if iterations * samples > MAX_TUNE_WORK:
                 raise ConfigError(f"autoencoder: the {what} fine-tuning's iterations x samples is {iterations} x "
                                   f"{samples} = {iterations * samples:,}, at most {MAX_TUNE_WORK:,} (the default "
-                                  f"first frame is 50 x 110; at the bound a fine-tuning takes about 10 s)")
+                                  f"first frame is 50 x 110)")
         # a negative is redrawn while both shifts are within min_shift x size, shifts ~ N(0, (size/spread)^2):
         # beyond 3 std the rejection sampling would run for ever (DLT's 0.25 x 8 = 2 std)
         if self.negative_min_shift * self.negative_spread > 3.0:
@@ -833,13 +836,14 @@ PLUS_01: dict[str, Any] = {
 #: docs/caf-plus.md (speed settings for the CPUs people have)
 PLUS: dict[str, Any] = {
     **PLUS_08,
-    # bfloat16 only where the CPU multiplies it in hardware: on an AVX2 CPU 0.8's bfloat16 was
-    # emulated, 2.4x slower than float32 (caftrack.foundation.cpu)
+    # bfloat16 only where the CPU multiplies it in hardware: emulated (2-core AMD EPYC under AVX2
+    # caps), 0.8's bfloat16 was 2.4x slower than float32 (caftrack.foundation.cpu)
     "autoencoder.precision": "auto",
     "autoencoder.tune_precision": "auto",
     # the cascade (lever 16): the auto-encoders score only the 30 particles that the correlation
     # filter, the colour model and the Siamese network rank best (their forward pass over 300
-    # particles was about 4.7 of 15.6 ms a frame on an AVX2 CPU, float32: docs/profile.md)
+    # particles was about 4.7 of 15.6 ms a frame in float32, 2-core AMD EPYC under AVX2 caps:
+    # docs/profile.md)
     "fusion.cascade": ("gray", "gradient"),
     "fusion.cascade_keep": 30,
     # at most one fine-tuning every third frame (lever 17; 0.6's lever 10 was every other frame).

@@ -29,7 +29,6 @@ import torch
 from ..classifiers.base import Classifier, FrameView, LearnStep, Refiner
 from ..classifiers.scale_filter import ScaleEstimator
 from ..foundation.boxes import Box, validate_box
-from ..foundation.cpu import resolve_precision
 from ..foundation.errors import CaftrackError, ConfigError, FrameError
 from ..foundation.interface import Tracker, TrackResult, check_frame
 from .config import CLASSIFIERS, FUSION_MODES, PLUS_01, PLUS_02, PLUS_03, PLUS_05, PLUS_06, PLUS_07, PLUS_08, CAFConfig
@@ -112,21 +111,22 @@ class CAFTracker(Tracker):
         gate = self.config.fusion.gate
         signal = gate or self.config.fusion.signal  # with a gate, the gated confidence is the signal
         self._gate = self.classifier_names.index(gate) if gate else None
+        # fusion.cascade: the running classifiers that rank the particles, and those that score only
+        # the best-ranked ones (none: every classifier scores every particle)
+        cascaded = set(self.config.fusion.cascade)
+        self._cascaded = [i for i in self._running if self.classifier_names[i] in cascaded]
+        self._ranking = [i for i in self._running if i not in self._cascaded]
         self._signal = self.classifier_names.index(signal) if signal else None
         self._frame_shape: tuple[int, int] | None = None
 
     def settings_in_force(self) -> dict[str, str]:
-        """The settings this machine resolved: ``autoencoder.precision`` and ``tune_precision``
-        when the config says "auto" (bfloat16 with bfloat16 units, else float32), as
-        ``"float32 (auto)"``; empty when nothing is resolved (shown in ``caftrack track``'s summary
+        """The settings this machine resolved, from each running classifier class
+        (:meth:`Classifier.settings_in_force`: the auto-encoders' "auto" precisions, as
+        ``"float32 (auto)"``); empty when nothing is resolved (shown in ``caftrack track``'s summary
         and in each benchmark job's record)."""
         out: dict[str, str] = {}
-        a = self.config.autoencoder
-        if not any(n in ("gray", "gradient") for n in self.classifier_names):
-            return out
-        for key, value in (("autoencoder.precision", a.precision), ("autoencoder.tune_precision", a.tune_precision)):
-            if value == "auto":
-                out[key] = f"{resolve_precision(value)} (auto)"
+        for cls in dict.fromkeys(self._classes[i] for i in self._running):
+            out.update(cls.settings_in_force(self.config))
         return out
 
     def _view(self, frame: np.ndarray, number: int) -> FrameView:
@@ -209,8 +209,7 @@ class CAFTracker(Tracker):
         the others' fused confidence (Eq. 1-5, 8 over them alone) ranks best, 0 on the rest."""
         f = self.config.fusion
         conf = torch.zeros((len(self._classifiers), states.shape[0]))
-        later = [i for i in self._running if self.classifier_names[i] in f.cascade]
-        first = [i for i in self._running if i not in later]
+        first, later = self._ranking, self._cascaded
         n = states.shape[0]
         keep_count = max(f.cascade_keep, top_count(n, f.top_fraction))  # Eq. (1)-(2) rank scored particles
         if not first or keep_count >= n:

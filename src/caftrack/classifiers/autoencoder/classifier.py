@@ -226,6 +226,15 @@ class AutoencoderClassifier(Classifier):
         self.pool: SamplePool | None = None
 
     @classmethod
+    def settings_in_force(cls, config):
+        """``autoencoder.precision`` / ``tune_precision`` where the config says "auto": what they
+        resolve to here, as ``"float32 (auto)"``."""
+        a = config.autoencoder
+        return {f"autoencoder.{key}": f"{resolve_precision(value)} (auto)"
+                for key, value in (("precision", a.precision), ("tune_precision", a.tune_precision))
+                if value == "auto"}
+
+    @classmethod
     def load(cls, config, names):
         a = config.autoencoder
         if "bfloat16" in (a.precision, a.tune_precision) and not bfloat16_is_native():  # forced, not "auto"
