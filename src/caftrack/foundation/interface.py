@@ -29,11 +29,14 @@ class TrackResult:
     confidence of Eq. (8)); ``info`` carries tracker-specific diagnostics (for CAF:
     ``weight_<name>`` for each classifier = the fusion weights a_j of Eq. (5), ``updated`` =
     whether the classifiers were fine-tuned, ``timings`` = seconds per stage of the frame).
+    ``present`` is the tracker's answer to "is the target in this frame?": ``True`` / ``False``,
+    or ``None`` for a tracker that does not say (the box is then its answer on every frame).
     """
 
     box: Box
     confidence: float = float("nan")
     info: dict[str, Any] = field(default_factory=dict)
+    present: bool | None = None
 
 
 class Tracker:
