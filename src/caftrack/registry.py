@@ -7,11 +7,18 @@ in brackets, the way pytracking's parameter files and run ids make variants with
     caf-average / caf-gray / caf-gradient
                                      its ablations (fixed 0.5/0.5; one network only)
     caf-plus                         the robust preset, CAFConfig.plus() (docs/caf-plus.md)
+    caf-plus-0.8, ..., caf-plus-0.1  the presets of earlier releases, each runnable as it shipped
     caf-plus[motion.velocity=0,dcf.seed_fraction=0.2]
     caf[particles.num_particles=600] any CAFConfig key (section.field), values as Python literals
     opencv-csrt, opencv-kcf, ...     the OpenCV baselines (caftrack.baselines.opencv)
     opencv-nano                      OpenCV's NanoTrack v2 (cv2.TrackerNano, the shipped ONNX files)
     nanotrack                        the same tracker run by caftrack (caftrack.baselines.nanotrack)
+
+The CAF entries are the preset files of :mod:`caftrack.presets` (one TOML file each, a diff over
+its parent); the OpenCV and NanoTrack entries are the baselines. **One naming rule**: a CAF
+tracker's name is the preset's, with the keys that differ from it in brackets; a
+:class:`~caftrack.tracking.tracker.CAFTracker` built from a config names itself by the same rule
+(:func:`caftrack.tracking.tracker.tracker_name`: the preset it differs from least).
 
 :func:`parse` turns a name into a :class:`TrackerSpec` whose :attr:`~TrackerSpec.name` is
 canonical (overrides sorted, values normalised), so that ``bench`` resumes the same folder
@@ -30,9 +37,9 @@ import ast
 from dataclasses import dataclass, field
 from typing import Any, Callable, Literal
 
+from . import presets
 from .foundation.errors import CaftrackError, ConfigError
 from .foundation.interface import Tracker
-from .tracking.config import FUSION_MODES, PLUS_01, PLUS_02, PLUS_03, PLUS_05, PLUS_06, PLUS_07, PLUS_08
 
 Factory = Callable[..., Tracker]
 Family = Literal["caf", "opencv", "nanotrack"]
@@ -43,10 +50,9 @@ class Entry:
     """A registry entry: a tracker family and the settings that make this entry."""
 
     family: Family
-    #: CAF: CAFConfig overrides on top of ``preset``; OpenCV: {"kind": ...}
+    #: CAF: the preset's settings, a diff over CAFConfig() (:func:`caftrack.presets.settings`);
+    #: OpenCV: {"kind": ...}
     settings: dict[str, Any] = field(default_factory=dict)
-    #: CAF: "paper" (CAFConfig()) or "plus" (CAFConfig.plus())
-    preset: str = "paper"
     description: str = ""
 
 
@@ -59,23 +65,7 @@ _OPENCV_KINDS = ("tld", "mil", "boosting", "kcf", "csk", "mosse", "medianflow", 
 
 #: every tracker name the benchmark knows, in report order
 ENTRIES: dict[str, Entry] = {
-    "caf": Entry("caf", {}, "paper", "CAF, adaptive fusion of the two auto-encoder classifiers (the paper)"),
-    "caf-average": Entry("caf", FUSION_MODES["average"], "paper", "CAF with fixed 0.5/0.5 fusion"),
-    "caf-gray": Entry("caf", FUSION_MODES["gray"], "paper", "CAF with the gray-image network only (DLT-like)"),
-    "caf-gradient": Entry("caf", FUSION_MODES["gradient"], "paper", "CAF with the gradient-image network only"),
-    "caf-plus": Entry("caf", {}, "plus", "CAF+: five classifiers fused (NanoTrack's Siamese network among them), "
-                      "size-relative motion, recovery after loss"),
-    "caf-plus-0.8": Entry("caf", PLUS_08, "paper", "caftrack 0.8's caf-plus: bfloat16 whatever the CPU, every "
-                          "particle scored by every classifier"),
-    "caf-plus-0.7": Entry("caf", PLUS_07, "paper", "caftrack 0.7's caf-plus: each network's fine-tuning on its own, "
-                          "the layers above the first through autograd"),
-    "caf-plus-0.6": Entry("caf", PLUS_06, "paper", "caftrack 0.6's caf-plus: the fine-tuning through autograd "
-                          "on every layer"),
-    "caf-plus-0.5": Entry("caf", PLUS_05, "paper", "caftrack 0.5's caf-plus: a fine-tuning on every frame below tau, "
-                          "a second window to learn from"),
-    "caf-plus-0.3": Entry("caf", PLUS_03, "paper", "caftrack 0.3's caf-plus: recovery by whole-frame search only"),
-    "caf-plus-0.2": Entry("caf", PLUS_02, "paper", "caftrack 0.2's caf-plus: no referee while lost, float32"),
-    "caf-plus-0.1": Entry("caf", PLUS_01, "paper", "caftrack 0.1's caf-plus: four classifiers, DSST, no recovery"),
+    **{name: Entry("caf", presets.settings(name), p.description) for name, p in presets.presets().items()},
     **{f"opencv-{k}": Entry("opencv", {"kind": k}, description=f"OpenCV {k}") for k in _OPENCV_KINDS},
     "nanotrack": Entry("nanotrack", {}, description="NanoTrack v2 run by caftrack (cv2.TrackerNano's steps)"),
 }
@@ -109,12 +99,10 @@ class TrackerSpec:
 
         if self.family != "caf":
             raise ConfigError(f"{self.base} is not a CAF tracker")
-        e = self.entry
-        base = CAFConfig.plus() if e.preset == "plus" else CAFConfig()
-        changes = {**e.settings, **dict(self.overrides), "seed": int(seed)}
+        changes = {**self.entry.settings, **dict(self.overrides), "seed": int(seed)}
         if threads is not None:
             changes["threads"] = int(threads)
-        return base.replace(**changes)
+        return CAFConfig().replace(**changes)
 
 
 def _format(v: Any) -> str:

@@ -1,16 +1,16 @@
 """caftrack's own NanoTrack: ``cv2.TrackerNano``'s tracking step rebuilt on
-:mod:`caftrack.classifiers.nanotrack`, behind the :class:`~caftrack.foundation.interface.Tracker` interface.
+:mod:`caftrack.networks.nanotrack`, behind the :class:`~caftrack.foundation.interface.Tracker` interface.
 
-It lives here, not beside :class:`~caftrack.classifiers.nanotrack.NanoTrackNet`, because a tracker
+It lives here, not beside :class:`~caftrack.networks.nanotrack.NanoTrackNet`, because a tracker
 is a baseline (it imports :mod:`caftrack.foundation.interface`), while the networks and their decoding are a
 classifier's foundation that imports nothing of caftrack's but its errors.
 
-With the default :class:`~caftrack.classifiers.nanotrack.NanoTrackParams` it gives
+With the default :class:`~caftrack.networks.nanotrack.NanoTrackParams` it gives
 ``cv2.TrackerNano``'s boxes (``tests/test_nanotrack.py``). ``TrackResult.box`` is what OpenCV
 reports, the integer ``cv::Rect`` ``int()`` of the float state, as floats; the float state itself is
 ``info["state"]`` (0-based x, y, w, h). The integer one is not worse: OpenCV cuts its crop with its
 centre 0 to 1.5 pixels (0.75 on average) up and left of the target's centre, decodes as if it were
-centred (:mod:`caftrack.classifiers.nanotrack`), so the float state sits that much down and right of
+centred (:mod:`caftrack.networks.nanotrack`), so the float state sits that much down and right of
 the target, and ``int()`` takes back about half a pixel (CarDark-100: mean IoU 0.831 for the rects,
 0.820 for the float states). ``confidence`` is the
 penalised, windowed score of the best cell (``getTrackingScore``); ``info`` also holds the best
@@ -25,10 +25,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ..classifiers.nanotrack import NanoTrackNet, NanoTrackParams, NanoTrackState, SearchOutput
 from ..foundation.boxes import Box, validate_box
 from ..foundation.errors import CaftrackError
 from ..foundation.interface import Tracker, TrackResult
+from ..networks.nanotrack import NanoTrackNet, NanoTrackParams, NanoTrackState, SearchOutput
 
 _F32 = np.float32
 
@@ -38,10 +38,10 @@ class NanoTrackReplica(Tracker):
 
     ``net`` may be shared between trackers (the networks keep no state between calls);
     ``params``, ``models``, ``runtime`` and ``threads`` make one when it is not given
-    (:class:`~caftrack.classifiers.nanotrack.NanoTrackNet`). ``runtime="cv2"`` gives
+    (:class:`~caftrack.networks.nanotrack.NanoTrackNet`). ``runtime="cv2"`` gives
     ``cv2.TrackerNano``'s boxes on every frame; the default, onnxruntime, is about twice as fast;
     its network outputs differ from cv2.dnn's in the fifth decimal, which on long videos can turn
-    a near-tie the other way (see :mod:`caftrack.classifiers.nanotrack`).
+    a near-tie the other way (see :mod:`caftrack.networks.nanotrack`).
     """
 
     name = "nanotrack"

@@ -106,7 +106,7 @@ def _csk(cv2):
 
 def _nano(cv2):
     # the two ONNX files shipped in caftrack/data/models/nanotrack-v2, checked by SHA-256
-    from ..classifiers.nanotrack import nanotrack_model_paths
+    from ..networks.nanotrack import nanotrack_model_paths
 
     paths = nanotrack_model_paths()
     p = cv2.TrackerNano_Params()

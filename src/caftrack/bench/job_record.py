@@ -76,7 +76,7 @@ def tracker_fingerprint(name: str) -> dict[str, Any]:
 
     out: dict[str, Any] = {"name": spec.name, "family": spec.family, "opencv": cv2.__version__}
     if spec.family == "nanotrack" or spec.entry.settings.get("kind") == "nano":
-        from ..classifiers.nanotrack import MODEL_FILES, nanotrack_model_paths
+        from ..networks.nanotrack import MODEL_FILES, nanotrack_model_paths
 
         paths = nanotrack_model_paths()  # checks both files against MODEL_FILES
         out["models_sha256"] = {role: MODEL_FILES[role][1] for role in paths._fields}

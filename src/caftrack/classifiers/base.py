@@ -2,49 +2,77 @@
 
 CAF is M classifiers, each scoring every particle, fused by Eq. (1)-(5) and (8), each updated
 online. :class:`caftrack.tracking.tracker.CAFTracker` runs a list of :class:`Classifier`
-objects and knows nothing else about them. A classifier is built once per target, with the
-tracker's :class:`~caftrack.tracking.config.CAFConfig`, its random generator (every random
-choice draws from it, in the order the classifiers are listed) and what :meth:`Classifier.load`
-loaded once per tracker (network weights). Then, on the first frame, :meth:`~Classifier.start`
-learns the target; on every later frame:
+objects and knows nothing else about them. A classifier is built once per target, with its
+:class:`Settings` (its own sections and the tracker's sections it names in :attr:`Classifier.shared`,
+nothing else), the tracker's random generator (every random choice draws from it, in the order
+the classifiers are listed) and what :meth:`Classifier.load` loaded once per tracker (network
+weights). Then, on the first frame, :meth:`~Classifier.start` learns the target; on every later frame:
 
 1. :meth:`~Classifier.look` (optional) runs before the particles are drawn, around the motion
    model's prediction, and may return a :class:`Proposal`: where the target may be (the
    correlation filter's peak, a Siamese network's box). The motion model seeds particles there.
 2. :meth:`~Classifier.score` gives every particle a confidence in [0, 1] (a row of Eq. (8)).
 3. :meth:`~Classifier.learn` learns from the frame's estimate, when the update policy lets the
-   frame be learned from (:class:`LearnStep`).
+   frame be learned from (:class:`LearnStep`);
+4. :meth:`~Classifier.learn_together`, once per class after all of its classifiers have started
+   or learned: what they learn as a group (the two auto-encoders' fine-tunings in one batch).
 
 A :class:`FrameView` carries the frame to every call, and lets classifiers share what several
 of them compute (one search window cut for the correlation filter and the colour model, one set
 of particle patches for the two auto-encoder classifiers). A :class:`Refiner` changes the
 estimate after the fusion (the DSST scale filter).
 
-To add a classifier: one module with a :class:`Classifier` subclass, and one line
-``register_classifier("name", "module:Class")`` (:mod:`caftrack.tracking.config`).
+To add a classifier: one module with a :class:`Classifier` subclass whose settings section (a
+:class:`~caftrack.foundation.settings.Section`) sits beside it in :attr:`Classifier.sections`, and
+one call ``register_classifier("name", TheClass)``; ``CAFConfig`` then takes ``name`` in
+``classifiers`` and the section's keys (``caf-plus[classifiers=(...,name),mysection.x=1]``).
+:mod:`caftrack.classifiers.catalog` registers the built-in ones.
 """
 
 from __future__ import annotations
 
+import importlib
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, Callable
+from typing import TYPE_CHECKING, Any, Callable, Mapping
 
 import numpy as np
 
 from ..foundation.boxes import Box
+from ..foundation.errors import ConfigError
+from ..foundation.settings import Section
 from .search_window import SearchWindow
 
 if TYPE_CHECKING:
     import torch
 
-    from ..tracking.config import CAFConfig
+
+class Settings:
+    """The settings sections a classifier or refiner is handed, by key (``settings.siamese``,
+    ``settings.recovery``): its own :attr:`Classifier.sections` and the tracker's sections it names
+    in :attr:`Classifier.shared`. Any other section raises :class:`AttributeError`."""
+
+    def __init__(self, sections: Mapping[str, Section]):
+        object.__setattr__(self, "_sections", dict(sections))
+
+    def __getattr__(self, key: str) -> Any:
+        try:
+            return self.__dict__["_sections"][key]
+        except KeyError:
+            raise AttributeError(f"settings section {key!r} was not handed to this classifier (its sections: "
+                                 f"{', '.join(self.__dict__['_sections'])}; name it in `shared`)") from None
+
+    def __setattr__(self, key: str, value: Any) -> None:
+        raise AttributeError("a classifier's settings are read-only")
+
+    def keys(self) -> tuple[str, ...]:
+        return tuple(self.__dict__["_sections"])
 
 
 @dataclass(frozen=True)
 class Proposal:
     """Where a classifier thinks the target is: ``fraction`` of the particles are drawn around
     ``center`` (image x, y) with translation std ``std`` x sqrt(w h); with ``scale`` (a state
-    scale, :mod:`caftrack.tracking.warping`) they take that scale instead of the last estimate's.
+    scale, :mod:`caftrack.patches.warping`) they take that scale instead of the last estimate's.
     ``score`` is the classifier's own confidence in it (recovery compares finds by it)."""
 
     center: tuple[float, float]
@@ -127,34 +155,61 @@ class Classifier:
     """One classifier of the fusion (module docstring). Subclasses implement :meth:`start`,
     :meth:`score` and :meth:`learn`; :meth:`look` and :meth:`load` are optional."""
 
+    #: the settings sections this classifier declares (the first its own; two classifiers may
+    #: share one, as the correlation filter and the colour model share ``window``)
+    sections: tuple[type[Section], ...] = ()
+    #: keys of the tracker loop's sections it reads too (``recovery``, ``motion``, ...)
+    shared: tuple[str, ...] = ()
+
     #: a :class:`Refiner` of the estimate this classifier brings (started with the classifiers), or None
     refiner: Refiner | None = None
     #: the classifier's confidence that the target is near the prediction, from its last
     #: :meth:`look` (on the scale of its :meth:`redetect` scores; recovery compares the two)
     presence: float = 0.0
 
-    def __init__(self, name: str, config: CAFConfig, generator: torch.Generator, resources: Any = None):
+    def __init__(self, name: str, config: Settings, generator: torch.Generator, resources: Any = None):
         self.name = name
+        #: the sections handed to it (:class:`Settings`), e.g. ``self.config.siamese.seed_std``
         self.config = config
         self.generator = generator
         self.resources = resources
 
     @classmethod
-    def settings_in_force(cls, config: CAFConfig) -> dict[str, str]:
+    def check_settings(cls, name: str, settings: Settings, classifiers: tuple[str, ...]) -> None:
+        """Rules between this classifier's settings and the others' it reads (``name``: its
+        registered name; ``classifiers``: the tracker's fused classifiers, which may not include it):
+        raise :class:`~caftrack.foundation.errors.ConfigError` with one line. Called whenever a
+        ``CAFConfig`` is made; none by default."""
+
+    @classmethod
+    def seed_fraction(cls, settings: Settings) -> float:
+        """The share of the particles its :meth:`look` seeds (the tracker checks that the fused
+        classifiers' shares add up to at most 1); 0 by default."""
+        return 0.0
+
+    @classmethod
+    def learn_together(cls, members: list["Classifier"]) -> None:
+        """After every classifier of this class has started (first frame) or learned (a frame
+        learned from): what ``members`` (this class's running classifiers, in the tracker's order)
+        learn as a group. The auto-encoders run their queued fine-tunings in one batched pass
+        (``autoencoder.tune_solver = "joint"``); nothing by default."""
+
+    @classmethod
+    def settings_in_force(cls, config: Settings) -> dict[str, str]:
         """Settings of ``config`` that this class resolves for the machine at hand (``{key: value}``,
         e.g. a precision "auto"), shown in ``caftrack track``'s summary and in benchmark job
         records; none by default."""
         return {}
 
     @classmethod
-    def load(cls, config: CAFConfig, names: tuple[str, ...]) -> Any:
+    def load(cls, config: Settings, names: tuple[str, ...]) -> Any:
         """What the classifiers ``names`` of this class need that is loaded once per tracker
         (weights, networks); given to every instance as ``resources``. Bad files raise here."""
         return None
 
     def start(self, view: FrameView, box: Box) -> None:
         """Learn the target in the first frame: ``box`` is the 0-based ``(x, y, w, h)`` box
-        (:func:`caftrack.tracking.warping.box_to_state` gives its affine state)."""
+        (:func:`caftrack.patches.warping.box_to_state` gives its affine state)."""
         raise NotImplementedError
 
     def look(self, view: FrameView) -> Proposal | None:
@@ -187,3 +242,66 @@ class Classifier:
         unless the classifier corrects a box convention of its own (the Siamese one with
         ``siamese.report_calibration``). Only the report: the tracking state keeps the estimate."""
         return box
+
+
+class RefinerClass:
+    """What a registered refiner class provides (:func:`register_refiner`): its ``sections`` and
+    ``build(settings)``, the refiner for one target or None when its settings turn it off."""
+
+    sections: tuple[type[Section], ...] = ()
+
+    @classmethod
+    def build(cls, settings: Settings) -> Refiner | None:  # pragma: no cover - protocol
+        raise NotImplementedError
+
+
+#: the classifiers a tracker can fuse: name -> the :class:`Classifier` subclass
+CLASSIFIERS: dict[str, type[Classifier]] = {}
+#: the refiners of the estimate the tracker builds for every target (``build`` says whether):
+#: name -> a class with ``sections`` and ``build(settings)``
+REFINERS: dict[str, Any] = {}
+
+
+def _resolve(target: Any, base: type | None, what: str) -> Any:
+    if isinstance(target, str):
+        module, _, attr = target.partition(":")
+        try:
+            target = getattr(importlib.import_module(module), attr)
+        except (ImportError, AttributeError) as exc:
+            raise ConfigError(f"{what} {target!r} cannot be imported: {exc}") from None
+    if not isinstance(target, type) or (base is not None and not issubclass(target, base)):
+        raise ConfigError(f"{what} {target!r} is not a {base.__name__ if base else 'class'} subclass")
+    for section in getattr(target, "sections", ()):
+        if not (isinstance(section, type) and issubclass(section, Section) and section.KEY):
+            raise ConfigError(f"{what} {target.__name__}: its sections must be Section classes with a KEY")
+    return target
+
+
+def register_classifier(name: str, target: type[Classifier] | str) -> None:
+    """Make classifier ``name`` available to ``CAFConfig.classifiers``: ``target`` is the
+    :class:`Classifier` subclass (or ``"module:Class"``); its :attr:`~Classifier.sections` become
+    settings sections of every ``CAFConfig`` made from now on."""
+    if not isinstance(name, str) or not name.isidentifier():
+        raise ConfigError(f"a classifier name must be an identifier, got {name!r}")
+    CLASSIFIERS[name] = _resolve(target, Classifier, f"classifier {name!r}")
+
+
+def register_refiner(name: str, target: Any) -> None:
+    """Make refiner ``name`` part of every tracker: ``target`` has ``sections`` and a
+    ``build(settings)`` classmethod returning a :class:`Refiner` or None (off)."""
+    if not isinstance(name, str) or not name.isidentifier():
+        raise ConfigError(f"a refiner name must be an identifier, got {name!r}")
+    REFINERS[name] = _resolve(target, None, f"refiner {name!r}")
+
+
+def section_classes() -> dict[str, type[Section]]:
+    """Every registered classifier's and refiner's sections, key -> class, in registration order
+    (one class per key: two classes declaring one key must declare the same class)."""
+    out: dict[str, type[Section]] = {}
+    for owner in (*CLASSIFIERS.values(), *REFINERS.values()):
+        for section in owner.sections:
+            if out.setdefault(section.KEY, section) is not section:
+                raise ConfigError(f"two classes declare settings section {section.KEY!r}: "
+                                  f"{out[section.KEY].__name__} and {section.__name__}")
+    return out
+

@@ -16,14 +16,26 @@ the layout of the target. Here:
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import cv2
 import numpy as np
 import torch
 
-from ..tracking.warping import box_to_state, state_to_box, states_to_boxes
+from ..foundation.settings import Section, setting
+from ..patches.warping import box_to_state, state_to_box, states_to_boxes
 from .base import Classifier
 from .running_average import blend
-from .search_window import SearchWindow, TargetWindows
+from .search_window import SearchWindow, TargetWindows, WindowConfig
+
+
+@dataclass(frozen=True)
+class ColorConfig(Section):
+    """caf-plus's colour histograms (:mod:`caftrack.classifiers.color_model`; Staple's values)."""
+
+    KEY = "color"
+    learning_rate: float = setting(0.04, 0.0, 1.0)
+    inner: float = setting(0.2, 0.0, 0.9)  # the box shrunk by inner x its mean side for the foreground
 
 BINS_PER_CHANNEL = 32
 
@@ -124,6 +136,8 @@ def is_gray(frame: np.ndarray) -> bool:
 class ColorClassifier(Classifier):
     """The ``color`` classifier of caf-plus: a :class:`ColorModel` on the same search window as the
     correlation filter (settings ``window``; the window is cut once per frame for both)."""
+
+    sections = (ColorConfig, WindowConfig)
 
     def start(self, view, box):
         win = self.config.window

@@ -22,15 +22,33 @@ peak, clipped to [0, 1] (0 outside the window).
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import cv2
 import numpy as np
 import torch
 
-from ..tracking.warping import box_to_state
+from ..foundation.errors import ConfigError
+from ..foundation.settings import Section, setting
+from ..networks.hog import fhog
+from ..patches.warping import box_to_state
 from .base import Classifier, Proposal
-from .hog import fhog
 from .running_average import ReferencePeak, blend
-from .search_window import SearchWindow, TargetWindows
+from .search_window import SearchWindow, TargetWindows, WindowConfig
+
+
+@dataclass(frozen=True)
+class CorrelationFilterConfig(Section):
+    """caf-plus's correlation filter (:mod:`caftrack.classifiers.correlation_filter`; DSST / Staple values)."""
+
+    KEY = "dcf"
+    lam: float = setting(1e-3, 0.0, 1e3, lo_open=True)  # ridge regularisation lambda
+    sigma_factor: float = setting(1.0 / 16, 0.0, 10.0, lo_open=True)  # label std / sqrt(target cells)
+    learning_rate: float = setting(0.01, 0.0, 1.0)  # Staple learning_rate_cf
+    #: fraction of the particles drawn around the filter's peak each frame, with translation std
+    #: seed_std x sqrt(w h) (docs/caf-plus.md, lever 2)
+    seed_fraction: float = setting(0.0, 0.0, 1.0)
+    seed_std: float = setting(0.05, 0.0, 10.0)
 
 
 def window_features(patch: np.ndarray, cell: int) -> np.ndarray:
@@ -155,6 +173,18 @@ class CorrelationFilterClassifier(Classifier):
     every particle's centre; :meth:`learn` blends the estimate's window into the filter.
     """
 
+    sections = (CorrelationFilterConfig, WindowConfig)
+
+    @classmethod
+    def check_settings(cls, name, settings, classifiers):
+        if settings.dcf.seed_fraction > 0 and name not in classifiers:
+            raise ConfigError("dcf.seed_fraction > 0 seeds particles at the correlation filter's peak: "
+                              f"add {name!r} to classifiers")
+
+    @classmethod
+    def seed_fraction(cls, settings):
+        return settings.dcf.seed_fraction
+
     def start(self, view, box):
         s, win = self.config.dcf, self.config.window
         self.windows = TargetWindows(box, win.padding, win.template_area, win.cell, box_to_state(box))
@@ -190,6 +220,6 @@ class CorrelationFilterClassifier(Classifier):
 
 
 def _center(box) -> tuple[float, float]:
-    """The centre of a 0-based box as the state has it (:func:`caftrack.tracking.warping.box_to_state`)."""
+    """The centre of a 0-based box as the state has it (:func:`caftrack.patches.warping.box_to_state`)."""
     state = box_to_state(box)
     return (float(state[0]), float(state[1]))

@@ -11,13 +11,40 @@ response is largest is the target's scale change since the last frame.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
-from ..tracking.warping import ASPECT, PATCH_SIZE, SCALE, box_to_state, state_to_box
+from ..foundation.errors import ConfigError
+from ..foundation.settings import Section, setting
+from ..networks.hog import fhog_batch
+from ..patches.warping import ASPECT, PATCH_SIZE, SCALE, box_to_state, state_to_box
 from .base import Refiner
-from .hog import fhog_batch
 from .running_average import blend
 from .search_window import cut_patch
+
+#: the largest scale factor the DSST scale filter may search (DSST's 33 scales of 1.02 reach 1.37x)
+MAX_SCALE_REACH = 4.0
+
+
+@dataclass(frozen=True)
+class ScaleConfig(Section):
+    """caf-plus's DSST scale filter (:mod:`caftrack.classifiers.scale_filter`)."""
+
+    KEY = "scale"
+    enabled: bool = setting(False)  # the box's scale from the scale filter at the estimated centre
+    count: int = setting(17, 3, 101)  # scales searched (DSST: 33 of 1.02; 17 of 1.03 cover the same +-27%)
+    step: float = setting(1.03, 1.0, 1.5, lo_open=True)
+    learning_rate: float = setting(0.025, 0.0, 1.0)  # DSST
+
+    def check(self) -> None:
+        # the largest scale searched is step^((count - 1) / 2) times the target: each value may be
+        # in range and the two together ask for patches thousands of times the frame (count 41 of
+        # step 1.5: 1.5^20 = 3325, a 22 GB allocation)
+        reach = self.step ** ((self.count - 1) / 2)
+        if reach > MAX_SCALE_REACH:
+            raise ConfigError(f"scale.count={self.count} of scale.step={self.step:g} searches up to {reach:.3g}x the "
+                              f"target's size: at most {MAX_SCALE_REACH:g}x (fewer scales or a smaller step)")
 
 
 class ScaleFilter:
@@ -62,8 +89,15 @@ class ScaleEstimator(Refiner):
     """caf-plus's scale (settings ``scale``): after the fusion, the DSST filter at the estimated
     centre gives the box its scale (relative to the last estimate's), and every particle takes it."""
 
-    def __init__(self, settings):
+    sections = (ScaleConfig,)
+
+    def __init__(self, settings: ScaleConfig):
         self.settings = settings
+
+    @classmethod
+    def build(cls, settings) -> "ScaleEstimator | None":
+        """The refiner for a target, or None with ``scale.enabled`` off."""
+        return cls(settings.scale) if settings.scale.enabled else None
 
     def start(self, view, box):
         s = self.settings

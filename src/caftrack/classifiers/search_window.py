@@ -16,6 +16,32 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from ..foundation.errors import ConfigError
+from ..foundation.settings import Section, setting
+
+
+@dataclass(frozen=True)
+class WindowConfig(Section):
+    """The search window of the correlation filter and the colour model (:mod:`caftrack.classifiers.search_window`)."""
+
+    KEY = "window"
+    padding: float = setting(1.5, 0.0, 10.0, lo_open=True)  # window = target + padding x mean side, each way (KCF)
+    cell: int = setting(4, 1, 16)  # fHOG cell, pixels of the template
+    #: template pixels (the window is resampled to this area); DSST / Staple's fixed area
+    template_area: int = setting(96 * 96, 16, 512 * 512)
+    #: caf-plus (on since 0.6, lever 11): the correlation filter and the colour model learn from the window they
+    #: looked in (around the prediction) instead of cutting a second one around the estimate:
+    #: the filter's training sample is the look's windowed feature spectrum shifted by the
+    #: estimate's displacement (ECO's sample, Danelljan et al. CVPR 2017), the histograms take the
+    #: estimate's box inside the look's window. Speed: one window cut and one fHOG + FFT less per frame.
+    learn_from_look: bool = setting(False)
+
+    def check(self) -> None:
+        if self.template_area < 16 * self.cell**2:
+            raise ConfigError(f"window.template_area must hold at least 4x4 cells of {self.cell} px "
+                              f"({16 * self.cell ** 2}), got {self.template_area}")
+
+
 
 def window_around(center, size, template) -> "SearchWindow":
     """A :class:`SearchWindow` whose image size is rounded to whole pixels (what is cut)."""

@@ -1,6 +1,6 @@
 """A learned Siamese classifier in CAF's fusion: NanoTrack v2's network (caf-plus, settings ``siamese``).
 
-NanoTrack (:mod:`caftrack.classifiers.nanotrack`, the shipped ONNX files of ``cv2.TrackerNano``)
+NanoTrack (:mod:`caftrack.networks.nanotrack`, the shipped ONNX files of ``cv2.TrackerNano``)
 was trained on GOT-10k to tell one object from its surroundings; CAF's other classifiers learned
 to reconstruct CIFAR patches (the auto-encoders) or are hand-made (filter, histograms). As a
 classifier of the fusion (paper III.B, with M = 5 in caf-plus):
@@ -35,13 +35,14 @@ import functools
 import math
 import os
 from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
 
 import numpy as np
 import torch
 
-from ..tracking.warping import ASPECT, PATCH_SIZE, SCALE, box_to_state, state_to_box, states_to_boxes
-from .base import Classifier, FrameView, Proposal, Refiner
-from .nanotrack import (
+from ..foundation.errors import ConfigError
+from ..foundation.settings import Section, setting
+from ..networks.nanotrack import (
     NanoTrackBox,
     NanoTrackNet,
     NanoTrackParams,
@@ -51,11 +52,13 @@ from .nanotrack import (
     bilinear,
     search_scale,
 )
+from ..patches.warping import ASPECT, PATCH_SIZE, SCALE, box_to_state, state_to_box, states_to_boxes
+from .base import Classifier, FrameView, Proposal, Refiner
 from .running_average import ReferencePeak
 
 #: NanoTrack's centre is half a pixel right of and below caftrack's (x + w/2 against x + (w-1)/2)
 HALF = 0.5
-#: ``siamese.size_calibration``: the first frame's bias is clipped to [1/BIAS_CLIP, BIAS_CLIP] per side
+#: ``siamese.report_calibration``: the first frame's bias is clipped to [1/BIAS_CLIP, BIAS_CLIP] per side
 BIAS_CLIP = 1.5
 
 
@@ -95,8 +98,61 @@ def _bgr(view: FrameView) -> np.ndarray:
     return view.memo("siamese.bgr", lambda: as_bgr(view.image))
 
 
+@dataclass(frozen=True)
+class SiameseConfig(Section):
+    """caf-plus's Siamese classifier: NanoTrack v2's learned network on a search crop around the
+    prediction (:mod:`caftrack.classifiers.siamese`; crop and decoding of ``cv2.TrackerNano``)."""
+
+    KEY = "siamese"
+    #: the engine of the per-frame search: onnxruntime (the faster here) or cv2 (cv2.dnn, the
+    #: numbers of cv2.TrackerNano to the last bit); classifiers/nanotrack.py has the timings
+    runtime: str = setting("onnxruntime", choices=("onnxruntime", "cv2"))
+    #: a particle's confidence, read at its centre: "prob" = the foreground probability (softmax,
+    #: saturates near 1 over the whole target); "margin" = the logit margin (foreground minus
+    #: background logit) over a reference peak, clipped to [0, 1] (the first search's peak, then
+    #: running on learned frames, as the correlation filter's response)
+    readout: str = setting("prob", choices=("prob", "margin"))
+    #: times the IoU of the particle's box with the box the network regresses there
+    overlap: bool = setting(False)
+    #: fraction of the particles drawn around NanoTrack's own box each frame (its windowed,
+    #: penalised best cell), translation std seed_std x sqrt(w h); 0 = no seeds
+    seed_fraction: float = setting(0.0, 0.0, 1.0)
+    seed_std: float = setting(0.05, 0.0, 10.0)
+    #: seeds take the scale of NanoTrack's regressed box (else the last estimate's)
+    seed_scale: bool = setting(True)
+    #: after the fusion the estimate takes the size of the box the network regresses at its
+    #: centre, blended with rate size_lr x probability (NanoTrack's own size update, at the
+    #: estimate); its aspect then follows the network's (set motion.aspect_bound = 0)
+    box_size: bool = setting(False)
+    #: caf-plus (0.8, lever 14): the box the tracker *reports* has its width and height divided by
+    #: the network's bias on this target, measured once on the first frame (the box it regresses at
+    #: the given box's centre over the given box, per side, clipped to [1/1.5, 1.5]), about the
+    #: same centre; the tracking state (and so every centre, the search, the particles, the
+    #: seeds) is left as the network sees it
+    report_calibration: bool = setting(False)
+    # NanoTrack's post-processing that picks its box: cv2.TrackerNano's values
+    window_influence: float = setting(0.455, 0.0, 1.0)
+    penalty_k: float = setting(0.055, 0.0, 10.0)
+    size_lr: float = setting(0.37, 0.0, 1.0)
+
+
+
 class SiameseClassifier(Classifier):
     """NanoTrack v2 as a classifier of the fusion (module docstring)."""
+
+    sections = (SiameseConfig,)
+    #: recovery's share of the particles and ``local_first`` (its own track); the motion model's
+    #: aspect bound (checked against ``box_size``)
+    shared = ("recovery", "motion")
+
+    @classmethod
+    def check_settings(cls, name, settings, classifiers):
+        if settings.siamese.box_size and name in classifiers and settings.motion.aspect_bound:
+            raise ConfigError("siamese.box_size lets the network set the box's aspect: set motion.aspect_bound=0")
+
+    @classmethod
+    def seed_fraction(cls, settings):
+        return settings.siamese.seed_fraction
 
     @classmethod
     def load(cls, config, names):
@@ -115,12 +171,9 @@ class SiameseClassifier(Classifier):
         #: set from the fusion's estimate (:meth:`track_find`)
         self.track = NanoTrackState.of_box(box)
         s = self.config.siamese
-        measured = self._first_frame_bias(view, box) if s.size_calibration or s.report_calibration else (1.0, 1.0)
-        #: ``siamese.size_calibration``: the network's box on the first frame over the given box,
-        #: (w, h); the network's regressed sizes are divided by it (1, 1 without calibration)
-        self.bias = measured if s.size_calibration else (1.0, 1.0)
-        #: ``siamese.report_calibration``: the same bias, by which the reported box's sides are divided
-        self.report_bias = measured if s.report_calibration else (1.0, 1.0)
+        #: ``siamese.report_calibration``: the network's box on the first frame over the given box,
+        #: (w, h), by which the reported box's sides are divided (1, 1 without calibration)
+        self.report_bias = self._first_frame_bias(view, box) if s.report_calibration else (1.0, 1.0)
 
     def _first_frame_bias(self, view: FrameView, box) -> tuple[float, float]:
         """The box the network regresses at the first box's centre, on the first frame searched
@@ -142,19 +195,13 @@ class SiameseClassifier(Classifier):
             return box
         return tuple(float(v) for v in _sides_divided(np.array([box], dtype=np.float64), self.report_bias)[0])
 
-    def _calibrated(self, boxes: np.ndarray) -> np.ndarray:
-        """Regressed boxes ``(N, 4)`` (x, y, w, h) with their sizes divided by the first frame's
-        bias about their centres (the boxes themselves without ``siamese.size_calibration``)."""
-        return boxes if self.bias == (1.0, 1.0) else _sides_divided(boxes, self.bias)
-
     def _search(self, view: FrameView, center: tuple[float, float], size: tuple[float, float]) -> SearchOutput:
         return self.net.search(_bgr(view), (center[0] + HALF, center[1] + HALF), size, self.template)
 
     def _proposal(self, best: NanoTrackBox, fraction: float, std: float, score: float | None = None) -> Proposal:
         scale = None
         if self.config.siamese.seed_scale:  # the box's area at the tracker's fixed aspect
-            w, h = best.size[0] / self.bias[0], best.size[1] / self.bias[1]
-            scale = math.sqrt(w * h / self.aspect0) / PATCH_SIZE
+            scale = math.sqrt(best.size[0] * best.size[1] / self.aspect0) / PATCH_SIZE
         return Proposal((best.center[0] - HALF, best.center[1] - HALF), fraction, std, scale,
                         score=best.prob if score is None else score)
 
@@ -216,7 +263,7 @@ class SiameseClassifier(Classifier):
         centers = states[:, :2].numpy() + HALF
         conf = self._readout(centers)
         if s.overlap:
-            conf = conf * _overlap(states_to_boxes(states).numpy(), self._calibrated(self.out.boxes_at(centers)))
+            conf = conf * _overlap(states_to_boxes(states).numpy(), self.out.boxes_at(centers))
         return torch.from_numpy(conf.astype(np.float32))
 
     def redetect(self, view: FrameView, size: tuple[float, float], max_crops: int) -> Proposal | None:
@@ -244,7 +291,7 @@ class SiameseClassifier(Classifier):
         margin, out = best
         peak = self._confidence(margin)
         i, j = np.unravel_index(int(np.argmax(out.margin)), out.margin.shape)
-        x, y, bw, bh = (float(v) for v in self._calibrated(out.boxes[i, j][None])[0])
+        x, y, bw, bh = (float(v) for v in out.boxes[i, j])
         center = (x + bw / 2 - HALF, y + bh / 2 - HALF)
         scale = math.sqrt(bw * bh / self.aspect0) / PATCH_SIZE if self.config.siamese.seed_scale else None
         return Proposal(center, self.config.recovery.fraction, self.config.siamese.seed_std, scale, score=peak)
@@ -256,22 +303,19 @@ class SiameseClassifier(Classifier):
 
     def box_at(self, estimate) -> tuple[np.ndarray, float] | None:
         """The box regressed at the estimate's centre and the confidence there (None outside the
-        map): the probability, or with ``size_rate = "readout"`` the read-out's confidence at the
-        centre (:meth:`_readout`: the margin over the reference with readout "margin"; no overlap factor)."""
+        map): the foreground probability there (NanoTrack's own rule)."""
         assert self.out is not None
         center = estimate[:2].numpy()[None] + HALF
-        box = self._calibrated(self.out.boxes_at(center))[0]
+        box = self.out.boxes_at(center)[0]
         if not np.isfinite(box).all():
             return None
-        conf = self._readout(center) if self.config.siamese.size_rate == "readout" else self.out.prob_at(center)
-        return box, float(conf[0])
+        return box, float(self.out.prob_at(center)[0])
 
 
 class BoxSize(Refiner):
     """``siamese.box_size``: after the fusion the estimate (and every particle) takes the size of
     the box the network regresses at the estimate's centre, blended as NanoTrack blends its own
-    size: at rate ``size_lr`` x the foreground probability there (``size_rate = "readout"``: x the
-    read-out's confidence there). Its aspect follows."""
+    size: at rate ``size_lr`` x the foreground probability there. Its aspect follows."""
 
     def __init__(self, siamese: SiameseClassifier):
         self.siamese = siamese

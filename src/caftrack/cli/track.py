@@ -11,12 +11,19 @@ from pathlib import Path
 
 import click
 
+from .. import presets
 from ..registry import RECOMMENDED
-from ..tracking.config import FUSION_MODES, PLUS
 
 #: what ``caftrack track`` (and ``examples/demo.py``) runs without ``--tracker``: the tracker the
 #: README recommends for tracking something; the paper's is ``--tracker caf``
 DEFAULT_TRACKER = RECOMMENDED
+#: ``--fusion``: the paper's rule (Eq. 1-5) or one of its ablations, the presets ``caf-<mode>``
+FUSIONS = ("adaptive", "average", "gray", "gradient")
+
+
+def fusion_settings(mode: str) -> dict:
+    """The settings of ``--fusion mode``: none for the paper's rule, else preset ``caf-<mode>``'s."""
+    return {} if mode == "adaptive" else presets.settings(f"caf-{mode}")
 
 
 @click.command("track")
@@ -42,7 +49,7 @@ DEFAULT_TRACKER = RECOMMENDED
               "tracker: --tracker caf), caf-average, caf-gray, caf-gradient, opencv-csrt, opencv-nano, ... or a "
               "variant such as 'caf-plus[particles.num_particles=300]'.")
 @click.option("--seed", type=int, default=None, help="Random seed (particles, negative samples). Default 0.")
-@click.option("--fusion", type=click.Choice(tuple(FUSION_MODES)), default=None,
+@click.option("--fusion", type=click.Choice(FUSIONS), default=None,
               help="adaptive = the paper's Eq. (5) (default); average = fixed 0.5/0.5; gray / gradient = one "
                    "network only (the paper's tracker: with --tracker caf).")
 @click.option("--weights", type=click.Path(dir_okay=False, path_type=Path), default=None,
@@ -73,9 +80,10 @@ def track(source, box_text, out, video, log, tracker_name, seed, fusion, weights
         seed = check_seed(seed, "--seed")
     if spec.family != "caf" and (fusion or weights or particles):
         raise ConfigError(f"--fusion, --weights and --particles apply to CAF trackers, not {spec.name}")
-    if fusion in ("gray", "gradient") and spec.entry.preset == "plus":
+    fused = spec.entry.settings.get("classifiers", ("gray", "gradient"))
+    if fusion in ("gray", "gradient") and len(fused) != 2:
         raise ConfigError(f"--fusion {fusion} (one network only) is a setting of the paper's tracker; {spec.name} "
-                          f"fuses {len(PLUS['classifiers'])} classifiers: add --tracker caf")
+                          f"fuses {len(fused)} classifiers: add --tracker caf")
     box = None
     if box_text is not None:
         try:
@@ -92,7 +100,7 @@ def track(source, box_text, out, video, log, tracker_name, seed, fusion, weights
     if seed is not None:
         overrides["seed"] = seed
     if fusion is not None:
-        overrides.update(FUSION_MODES[fusion])
+        overrides.update(fusion_settings(fusion))
     if weights is not None:
         overrides["autoencoder.weights"] = str(weights)
     if particles is not None:

@@ -67,6 +67,13 @@ def bfloat16_is_native() -> bool:
     return capped_below_bfloat16() is None and _cpu_has_bfloat16_units()
 
 
+#: the precisions of the classifiers' matrix products (and of training, ``TrainConfig.precision``)
+PRECISIONS: tuple[str, ...] = ("float32", "bfloat16")
+#: the tracker's precisions: those, or "auto" = bfloat16 where the CPU multiplies it in hardware
+#: (AVX-512-BF16, AMX) and float32 elsewhere (:func:`resolve_precision`)
+TRACK_PRECISIONS: tuple[str, ...] = (*PRECISIONS, "auto")
+
+
 def resolve_precision(value: str) -> str:
     """``"auto"`` -> ``"bfloat16"`` where :func:`bfloat16_is_native`, else ``"float32"``; any other
     value as it is."""

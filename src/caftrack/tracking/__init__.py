@@ -2,7 +2,7 @@
 
 * :mod:`~caftrack.tracking.tracker`: :class:`CAFTracker`, Algorithm 1;
 * :mod:`~caftrack.tracking.config`: :class:`CAFConfig`, one frozen dataclass per component, and the presets;
-* :mod:`~caftrack.tracking.warping`: the six-parameter affine state and batched patch warping;
+* :mod:`~caftrack.patches.warping`: the six-parameter affine state and batched patch warping;
 * :mod:`~caftrack.tracking.particle_filter`: transition, Eq. (9), (11), resampling;
 * :mod:`~caftrack.tracking.motion`: where the particles go (the paper's random walk, caf-plus's model, seeds);
 * :mod:`~caftrack.tracking.fusion`: adaptive fusion Eq. (1)-(5) and Eq. (8);

@@ -25,9 +25,9 @@ from typing import Sequence
 import torch
 
 from ..classifiers.base import Proposal
+from ..patches.warping import ASPECT, SCALE
 from .config import MotionConfig
 from .particle_filter import ParticleFilter
-from .warping import ASPECT, SCALE
 
 
 def target_size(state: torch.Tensor, patch: int = 32) -> float:

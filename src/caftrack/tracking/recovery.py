@@ -22,7 +22,6 @@ before global, as DaSiamRPN's long-term mode). Its find is taken when it scores 
 ``local_score`` (caf-plus: 0, whenever lost; unset: the whole-frame rules above), and a whole-frame
 find then replaces it only if it scores at least ``gain`` times the track's score as well.
 
-With ``hold_size`` the estimate keeps the prediction's size while lost (:func:`hold_size`).
 While lost, the update policy learns nothing when ``update.pause_when_lost`` is set (caf-plus),
 so that the models are not taught the occluder or the background.
 """
@@ -34,16 +33,8 @@ from typing import Sequence
 import torch
 
 from ..classifiers.base import Classifier, FrameView, Proposal
+from ..patches.warping import state_to_box
 from .config import RecoveryConfig
-from .warping import ASPECT, SCALE, state_to_box
-
-
-def hold_size(estimate: torch.Tensor, particles: torch.Tensor, prediction: torch.Tensor) -> None:
-    """``recovery.hold_size``: the estimate and every particle take the prediction's scale and
-    aspect (in place), as the Siamese box-size refiner sets them when it runs."""
-    for i in (SCALE, ASPECT):
-        estimate[i] = prediction[i]
-        particles[:, i] = prediction[i]
 
 
 class Recovery:
@@ -52,8 +43,6 @@ class Recovery:
     def __init__(self, settings: RecoveryConfig):
         self.settings = settings
         self.low = 0  # frames in a row with the fused confidence below the threshold
-        #: with ``search_last_size``: the estimate's (w, h) on the last frame not below the threshold
-        self.size: tuple[float, float] | None = None
 
     @property
     def lost(self) -> bool:
@@ -65,7 +54,7 @@ class Recovery:
         s = self.settings
         if not (s.enabled and self.lost) or (self.low - s.frames) % s.every:
             return None
-        size = self.size if s.search_last_size and self.size is not None else state_to_box(previous)[2:]
+        size = state_to_box(previous)[2:]
         finds = []
         for c in classifiers:
             bar = max(s.min_score, s.gain * c.presence)
@@ -82,9 +71,6 @@ class Recovery:
                 finds.append(p)
         return max(finds, key=lambda p: float(p.score or 0.0)) if finds else None
 
-    def observe(self, confidence: float, estimate: torch.Tensor | None = None) -> None:
-        """The frame's confidence (the signal of loss) and estimate."""
+    def observe(self, confidence: float) -> None:
+        """The frame's confidence (the signal of loss)."""
         self.low = self.low + 1 if confidence < self.settings.threshold else 0
-        if self.settings.search_last_size and self.low == 0 and estimate is not None:
-            _, _, w, h = state_to_box(estimate)
-            self.size = (w, h)

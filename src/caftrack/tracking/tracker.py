@@ -9,8 +9,10 @@
 
 The loop knows its parts only by their interfaces: a list of classifiers
 (:class:`caftrack.classifiers.base.Classifier`, named by ``CAFConfig.classifiers``; M = their
-number), the motion model and particle filter, the fusion rule, refiners of the estimate (the
-DSST scale filter when ``scale.enabled``) and the update policy (:meth:`_learn`). One
+number, each handed only its own settings), the motion model and particle filter, the fusion
+rule, refiners of the estimate (those registered with
+:func:`~caftrack.classifiers.base.register_refiner`: the DSST scale filter when ``scale.enabled``;
+and a classifier's own, the Siamese one's box size) and the update policy (:meth:`_learn`). One
 :class:`CAFTracker` can be re-initialised on any number of sequences; every ``init`` starts
 from the offline-trained encoders again. The same seed and input give the same boxes.
 
@@ -20,56 +22,64 @@ same order as before caf-plus existed (its boxes on the bundled clip are a test 
 
 from __future__ import annotations
 
-import importlib
 import time
+from typing import Any
 
 import numpy as np
 import torch
 
+from .. import presets
 from ..classifiers.base import Classifier, FrameView, LearnStep, Refiner
-from ..classifiers.scale_filter import ScaleEstimator
+from ..classifiers.catalog import CLASSIFIERS, REFINERS
 from ..foundation.boxes import Box, validate_box
-from ..foundation.errors import CaftrackError, ConfigError, FrameError
+from ..foundation.errors import CaftrackError, FrameError
 from ..foundation.interface import Tracker, TrackResult, check_frame
-from .config import CLASSIFIERS, FUSION_MODES, PLUS_01, PLUS_02, PLUS_03, PLUS_05, PLUS_06, PLUS_07, PLUS_08, CAFConfig
+from ..patches.warping import box_to_state, state_to_box
+from .config import CAFConfig
 from .fusion import fuse, fusion_weights, gated, top_count
 from .malloc_tuning import keep_frame_buffers
 from .motion import MotionModel
 from .particle_filter import ParticleFilter
-from .recovery import Recovery, hold_size
-from .warping import box_to_state, state_to_box
+from .recovery import Recovery
 
 
 def classifier_class(name: str) -> type[Classifier]:
-    """The class registered for classifier ``name`` (:data:`~caftrack.tracking.config.CLASSIFIERS`)."""
-    target = CLASSIFIERS[name]
-    if isinstance(target, str):
-        module, _, attr = target.partition(":")
-        target = getattr(importlib.import_module(module), attr)
-    if not (isinstance(target, type) and issubclass(target, Classifier)):
-        raise ConfigError(f"classifier {name!r} is registered as {target!r}, not a Classifier subclass")
-    return target
+    """The class registered for classifier ``name`` (:func:`~caftrack.classifiers.base.register_classifier`)."""
+    return CLASSIFIERS[name]
+
+
+def _format(value: Any) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, tuple):
+        return "(" + ",".join(_format(v) for v in value) + ")"
+    return value if isinstance(value, str) else repr(value)
 
 
 def tracker_name(cfg: CAFConfig) -> str:
-    """``caf`` / ``caf-<fusion>`` for the paper's tracker and its ablations, ``caf-plus`` for its
-    preset, ``caf-custom`` otherwise (seed, threads, weights and particle count aside)."""
-    norm = cfg.replace(**{"seed": 0, "threads": None, "autoencoder.weights": None,
-                          "particles.num_particles": CAFConfig().particles.num_particles})
-    for mode, settings in FUSION_MODES.items():
-        if norm == CAFConfig().replace(**settings):
-            return "caf" if mode == "adaptive" else f"caf-{mode}"
-    presets = (("caf-plus", CAFConfig.plus()), ("caf-plus-0.8", CAFConfig().replace(**PLUS_08)),
-               ("caf-plus-0.7", CAFConfig().replace(**PLUS_07)),
-               ("caf-plus-0.6", CAFConfig().replace(**PLUS_06)),
-               ("caf-plus-0.5", CAFConfig().replace(**PLUS_05)),
-               ("caf-plus-0.3", CAFConfig().replace(**PLUS_03)),
-               ("caf-plus-0.2", CAFConfig().replace(**PLUS_02)),
-               ("caf-plus-0.1", CAFConfig().replace(**PLUS_01)))
-    for name, preset in presets:
-        if norm.replace(**{"particles.num_particles": preset.particles.num_particles}) == preset:
+    """The name of ``cfg`` by the registry's one rule (:mod:`caftrack.registry`): the preset it
+    equals (``caf``, ``caf-plus``, ``caf-plus-0.8``, ...), else the preset it differs from in the
+    fewest keys (the earlier listed on a tie) with those keys as overrides,
+    ``caf-plus[particles.num_particles=400]``. Seed, threads and the weights file are not part of
+    a name."""
+    norm = cfg.replace(**{"seed": 0, "threads": None, "autoencoder.weights": None})
+    best: tuple[int, str, list[str]] | None = None
+    for name in presets.presets():
+        preset = CAFConfig.preset(name)
+        if norm == preset:
             return name
-    return "caf-custom"
+        diff = [key for key in _keys() if norm.value(key) != preset.value(key)]
+        if best is None or len(diff) < best[0]:
+            best = (len(diff), name, diff)
+    assert best is not None
+    _, name, diff = best
+    return f"{name}[{','.join(f'{k}={_format(norm.value(k))}' for k in sorted(diff))}]"
+
+
+def _keys() -> tuple[str, ...]:
+    from .config import field_names
+
+    return tuple(k for k in field_names() if k not in ("seed", "threads"))
 
 
 class _Stopwatch:
@@ -107,7 +117,7 @@ class CAFTracker(Tracker):
         self._resources = {}  # loaded once per tracker (weights files): bad files fail here
         for cls in dict.fromkeys(self._classes):
             names = tuple(self.classifier_names[i] for i in self._running if self._classes[i] is cls)
-            self._resources[cls] = cls.load(self.config, names)
+            self._resources[cls] = cls.load(self.config.settings_for(cls), names)
         gate = self.config.fusion.gate
         signal = gate or self.config.fusion.signal  # with a gate, the gated confidence is the signal
         self._gate = self.classifier_names.index(gate) if gate else None
@@ -126,7 +136,7 @@ class CAFTracker(Tracker):
         and in each benchmark job's record)."""
         out: dict[str, str] = {}
         for cls in dict.fromkeys(self._classes[i] for i in self._running):
-            out.update(cls.settings_in_force(self.config))
+            out.update(cls.settings_in_force(self.config.settings_for(cls)))
         return out
 
     def _view(self, frame: np.ndarray, number: int) -> FrameView:
@@ -145,15 +155,19 @@ class CAFTracker(Tracker):
         self._frame_shape = view.shape
         box = validate_box(box, frame.shape)
         self._gen = torch.Generator().manual_seed(int(cfg.seed))
-        self._classifiers = [cls(name, cfg, self._gen, self._resources[cls])
+        self._classifiers = [cls(name, cfg.settings_for(cls), self._gen, self._resources[cls])
                              for name, cls in zip(self.classifier_names, self._classes)]
         for i in self._running:
             self._classifiers[i].start(view, box)
-        # refiners of the estimate: the Siamese network's box size, then the DSST scale filter
+        self._learn_together([self._classifiers[i] for i in self._running])
+        # refiners of the estimate: a classifier's own (the Siamese network's box size), then the
+        # registered ones their settings turn on (the DSST scale filter)
         self._refiners: list[Refiner] = [c.refiner for c in self._classifiers if c.refiner is not None]
-        if cfg.scale.enabled:
-            self._refiners.append(ScaleEstimator(cfg.scale))
-            self._refiners[-1].start(view, box)
+        for refiner_class in REFINERS.values():
+            refiner = refiner_class.build(cfg.settings_for(refiner_class))
+            if refiner is not None:
+                refiner.start(view, box)
+                self._refiners.append(refiner)
         state = box_to_state(box)
         self._pf = ParticleFilter(state, cfg.particles.num_particles, cfg.particles.transition_std, self._gen,
                                   cfg.particles.resample_every_frame)
@@ -182,17 +196,13 @@ class CAFTracker(Tracker):
         best = self._pf.observe(final, self.config.particles.likelihood_sigma)  # Eq. (9), (11), max weight
         confidence = float(gated(fused, conf, self._signal).max())  # the signal of loss
         estimate = states[best].clone()
-        if self.config.recovery.hold_size and self._recovery.lost and view.prediction is not None:
-            hold_size(estimate, self._pf.states, view.prediction)
-        else:
-            for r in self._refiners:
-                r.refine(view, previous, estimate, self._pf.states)
+        for r in self._refiners:
+            r.refine(view, previous, estimate, self._pf.states)
         clock.lap("fusion")
         step = LearnStep(float(fused.max()) < self.config.update.threshold, states,
                          None if self._refiners else best, confidence)
-        vouched = self._vouched(conf, best, referee)
-        updated = self._learn(view, estimate, step, running, vouched)
-        self._recovery.observe(confidence, estimate)
+        updated = self._learn(view, estimate, step, running)
+        self._recovery.observe(confidence)
         self._motion.observe(previous, estimate)
         self._estimate = estimate
         clock.lap("learn")
@@ -228,15 +238,12 @@ class CAFTracker(Tracker):
         return conf
 
     def _likelihood_gate(self) -> tuple[int | None, float]:
-        """The classifier whose confidence multiplies Eq. (8) in the likelihood, and its power:
-        ``fusion.gate`` always (power = its presence with ``gate_by_presence``), the signal
-        classifier while the target is lost with ``fusion.gate_while_lost``, else none."""
-        f = self.config.fusion
+        """The classifier whose confidence multiplies Eq. (8) in the likelihood, and its power (1):
+        ``fusion.gate`` always, the signal classifier while the target is lost with
+        ``fusion.gate_while_lost``, else none."""
         if self._gate is None:
-            return (self._signal if f.gate_while_lost and self._recovery.lost else None), 1.0
-        if not f.gate_by_presence:
-            return self._gate, 1.0
-        return self._gate, float(min(max(self._classifiers[self._gate].presence, 0.0), 1.0))
+            return (self._signal if self.config.fusion.gate_while_lost and self._recovery.lost else None), 1.0
+        return self._gate, 1.0
 
     def _look(self, view: FrameView, previous: torch.Tensor, running: list[Classifier],
               clock: _Stopwatch | None = None) -> list:
@@ -258,29 +265,31 @@ class CAFTracker(Tracker):
                 clock.lap(f"look_{c.name}")
         return proposals + ([find] if find else [])
 
-    def _vouched(self, conf: torch.Tensor, best: int, referee: int | None) -> bool:
-        """``update.learn_when_vouched``: while the target is lost and ``referee`` (this frame's
-        likelihood gate) is set, does it score the estimate at least ``recovery.min_score``?"""
-        if referee is None or not (self.config.update.learn_when_vouched and self._recovery.lost):
-            return False
-        return float(conf[referee, best]) >= self.config.recovery.min_score
-
-    def _learn(self, view: FrameView, estimate: torch.Tensor, step: LearnStep, running: list[Classifier],
-               vouched: bool = False) -> bool:
+    def _learn(self, view: FrameView, estimate: torch.Tensor, step: LearnStep, running: list[Classifier]) -> bool:
         """The update policy (III.C): below caf-plus's gate, or while the target is lost with
-        ``update.pause_when_lost``, nothing is learned unless the referee ``vouched`` for the
-        estimate; otherwise every classifier and refiner learns, and below tau the sample-trained
-        ones fine-tune."""
+        ``update.pause_when_lost``, nothing is learned; otherwise every classifier learns, then each
+        class's classifiers together (:meth:`~caftrack.classifiers.base.Classifier.learn_together`),
+        then every refiner, and below tau the sample-trained ones fine-tune."""
         u = self.config.update
-        paused = step.confidence < u.gate or (u.pause_when_lost and self._recovery.lost)
-        if paused and not vouched:
+        if step.confidence < u.gate or (u.pause_when_lost and self._recovery.lost):
             return False
         updated = False
         for c in running:
             updated = c.learn(view, estimate, step) or updated
+        self._learn_together(running)
         for r in self._refiners:
             r.learn(view, estimate)
         return updated
+
+    @staticmethod
+    def _learn_together(running: list[Classifier]) -> None:
+        """Each class's :meth:`~caftrack.classifiers.base.Classifier.learn_together` over its running
+        classifiers, in the order the classes first appear."""
+        groups: dict[type[Classifier], list[Classifier]] = {}
+        for c in running:
+            groups.setdefault(type(c), []).append(c)
+        for cls, members in groups.items():
+            cls.learn_together(members)
 
 
 __all__ = ["CAFTracker", "CAFConfig", "classifier_class", "tracker_name"]

@@ -40,9 +40,9 @@ from ..classifiers.autoencoder.network import LAYERS, DeepAutoEncoder
 from ..classifiers.autoencoder.sgd import weight_decay_sgd
 from ..classifiers.autoencoder.weights import save_autoencoders, save_tensors
 from ..foundation.atomic import atomic_write_text
+from ..foundation.cpu import PRECISIONS
 from ..foundation.errors import CaftrackError, OutputError, TrainingError
 from ..foundation.seeds import check_seed
-from ..tracking.config import PRECISIONS
 from .data import array_digest, load_gray_images, sample_views, source_digest, split_holdout
 
 #: TrainConfig field -> the ``caftrack train`` option that sets it (for messages)

@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import copy
 import math
-from typing import TYPE_CHECKING
 
 import numpy as np
 import torch
@@ -26,20 +25,17 @@ import torch.nn.functional as F
 from torch import nn
 
 from ...foundation.cpu import bfloat16_is_native, capped_below_bfloat16, resolve_precision, warn_once
-from ...tracking.config import TUNE_SOLVERS
-from ...tracking.warping import box_to_state, warp_patches
-from ..base import Classifier, FrameView, LearnStep
+from ...patches.warping import box_to_state, warp_patches
+from ..base import Classifier, FrameView, LearnStep, Settings
 from .channels import Channel
 from .features import channel_features, to_gray
 from .gram_descent import gram_descent
 from .joint_descent import JointTuning, joint_descent
 from .network import LAYERS, DeepAutoEncoder
 from .samples import SamplePool, class_weights, first_frame_positive_states, negative_states
+from .settings import TUNE_SOLVERS, AutoencoderConfig
 from .sgd import weight_decay_sgd
 from .weights import Autoencoders
-
-if TYPE_CHECKING:
-    from ...tracking.config import CAFConfig
 
 #: width of the encoder's code, the sigmoid unit's input (Fig. 2)
 CODE_WIDTH = LAYERS[len(LAYERS) // 2]
@@ -118,8 +114,8 @@ class EncoderClassifier(nn.Module):
         (weights, gradients and the update stay float32; the joint solver rounds the products'
         operands instead, :mod:`~caftrack.classifiers.autoencoder.joint_descent`). ``frozen``: the encoder's first
         ``frozen`` layers keep their weights (no gradient, no weight decay); their output on ``x``
-        is computed once instead of once per iteration (caf-plus's online fine-tuning,
-        ``autoencoder.online_frozen_layers``). ``solver="gram"``: the first trained layer steps
+        is computed once instead of once per iteration (MDNet's fixed shared layers; no preset uses
+        it: docs "what did not work"). ``solver="gram"``: the first trained layer steps
         through the samples' Gram matrix (:mod:`~caftrack.classifiers.autoencoder.gram_descent`:
         the same descent, fewer products; ``autoencoder.tune_solver``); ``solver="joint"``: the
         Gram step with the layers above backpropagated by hand
@@ -209,7 +205,9 @@ class AutoencoderResources:
 class AutoencoderClassifier(Classifier):
     """The ``gray`` or ``gradient`` classifier of the paper (module docstring)."""
 
-    def __init__(self, name: str, config: CAFConfig, generator: torch.Generator,
+    sections = (AutoencoderConfig,)
+
+    def __init__(self, name: str, config: Settings, generator: torch.Generator,
                  resources: AutoencoderResources | None = None):
         super().__init__(name, config, generator, resources)
         self.channel = Channel(name)
@@ -272,7 +270,6 @@ class AutoencoderClassifier(Classifier):
 
     def score(self, view, states):
         assert self.net is not None
-        self.resources.tuning.flush()  # a fine-tuning still queued (tune_solver "joint") runs first
         feats = channel_features(_particle_patches(view, states), self.channel)
         return self.net.confidence(feats, self.precision)
 
@@ -290,5 +287,15 @@ class AutoencoderClassifier(Classifier):
             return False
         self._last_tune = view.number
         negatives = _negatives(view, estimate, s.num_negatives, self.generator, s)
-        self._fine_tune(self.pool.positives(), negatives, s.iterations, s.learning_rate, s.online_frozen_layers)
+        self._fine_tune(self.pool.positives(), negatives, s.iterations, s.learning_rate)
         return True
+
+    @classmethod
+    def learn_together(cls, members):
+        """``autoencoder.tune_solver = "joint"``: the fine-tunings the members queued on this frame
+        (:meth:`start`, :meth:`learn`) run now, the gray and gradient networks' in one batched pass
+        (:class:`~caftrack.classifiers.autoencoder.joint_descent.JointTuning`); with the other
+        solvers each fine-tuned on its own already."""
+        queues = {id(m.resources.tuning): m.resources.tuning for m in members if m.resources is not None}
+        for queue in queues.values():
+            queue.flush()

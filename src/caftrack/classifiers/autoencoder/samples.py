@@ -17,7 +17,7 @@ from collections import deque
 
 import torch
 
-from ...tracking.warping import warp_patches
+from ...patches.warping import warp_patches
 
 
 def class_weights(labels: torch.Tensor, balanced: bool = True) -> torch.Tensor:

@@ -109,6 +109,8 @@ MODEL_FILES: dict[str, tuple[str, str]] = {
 }
 
 _F32 = np.float32
+#: a number as the crops take it: a Python float or one of numpy's (float32 keeps cv2's arithmetic)
+Real = float | np.floating
 
 
 class NanoTrackModels(NamedTuple):
@@ -189,7 +191,7 @@ def as_bgr(frame: np.ndarray) -> np.ndarray:
     raise FrameError(f"frames must be (H, W) gray or (H, W, 3) BGR, got shape {img.shape}")
 
 
-def crop_square(frame: np.ndarray, center: tuple[float, float], crop_size: int, out_size: int,
+def crop_square(frame: np.ndarray, center: tuple[Real, Real], crop_size: int, out_size: int,
                 fill: tuple[float, ...] | None = None) -> np.ndarray:
     """OpenCV's ``getSubwindow``: the ``crop_size`` x ``crop_size`` square whose first pixel is
     ``int(center) - (crop_size + 1) // 2``, parts outside the frame filled with ``fill`` (default:
@@ -205,6 +207,7 @@ def crop_square(frame: np.ndarray, center: tuple[float, float], crop_size: int, 
     x1, y1 = x0 + n, y0 + n  # one past the last pixel
     left, top = max(0, -x0), max(0, -y0)
     right, bottom = max(0, x1 - W), max(0, y1 - H)
+    patch: np.ndarray
     if left or top or right or bottom:
         if fill is None:
             fill = cv2.mean(frame)
@@ -380,14 +383,14 @@ def bilinear(grid: np.ndarray, coords: np.ndarray, outside: float = 0.0) -> np.n
     return out
 
 
-def template_crop_size(w: float, h: float, context: float = 0.5) -> int:
+def template_crop_size(w: Real, h: Real, context: float = 0.5) -> int:
     """Side of the template square for a ``w`` x ``h`` target, OpenCV's ``int(sqrt(...))`` in float32."""
     w32, h32 = _F32(w), _F32(h)
     s = w32 + h32
     return int(np.sqrt((w32 + _F32(context) * s) * (h32 + _F32(context) * s)))
 
 
-def search_scale(w: float, h: float, context: float = 0.5) -> tuple[float, float, int]:
+def search_scale(w: Real, h: Real, context: float = 0.5) -> tuple[float, float, int]:
     """``(s, scale_z, crop_size)`` for a search around a ``w`` x ``h`` target (float32 as OpenCV):
     ``s = sqrt((w + c(w+h))(h + c(w+h)))``, ``scale_z = 127 / s``, ``crop_size = int(s * 255 / 127)``."""
     w32, h32 = _F32(w), _F32(h)
