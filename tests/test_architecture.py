@@ -2,7 +2,7 @@
 
 Layers, bottom to top: ``foundation`` (errors, boxes, images, atomic writes, the Tracker
 interface); ``config`` (``tracking/config.py``: every component's settings) and ``state``
-(``tracking/warping.py``: the particle state and patch warping) on it; ``classifiers``; the
+(``patches/warping.py``: the particle state and patch warping) on it; ``classifiers``; the
 offline ``training`` and the ``tracking`` loop on the classifiers; ``baselines``; the
 ``registry`` and the ``package`` root (the public API); ``io``; ``bench``; ``cli`` and
 ``integrations``. Every import counts, lazy ones inside functions too."""
@@ -14,7 +14,7 @@ from pathlib import Path
 
 SRC = Path(__file__).resolve().parents[1] / "src"
 #: modules of the tracking package that sit below the classifiers (they import no classifier)
-LOW_TRACKING = {"caftrack.tracking.config": "config", "caftrack.tracking.warping": "state"}
+LOW_TRACKING = {"caftrack.tracking.config": "config", "caftrack.patches.warping": "state"}
 
 
 def _graph() -> dict[str, set[str]]:
@@ -74,31 +74,28 @@ def layer(m: str) -> str:
     parts = m.split(".")
     if len(parts) == 1:
         return "package"  # caftrack/__init__.py: the public API
-    if m in LOW_TRACKING:
-        return LOW_TRACKING[m]
     return parts[1]
 
 
-#: layer -> the layers it may import
-ALLOWED = {
-    "foundation": {"foundation"},
-    "config": {"foundation", "config"},
-    "state": {"foundation", "state"},
-    "classifiers": {"foundation", "config", "state", "classifiers"},
-    "training": {"foundation", "config", "classifiers", "training"},
-    "tracking": {"foundation", "config", "state", "classifiers", "tracking"},
-    "baselines": {"foundation", "classifiers", "baselines"},
-    "registry": {"foundation", "config", "tracking", "baselines"},
-    "package": {"foundation", "config", "tracking", "registry"},
-    "io": {"foundation", "io"},
-    "bench": {"package", "foundation", "config", "classifiers", "training", "registry", "io", "bench"},
+#: the layers, bottom to top; each may import itself and those below it, except where
+#: :data:`NOT_BELOW` says a lower one is not its business
+ORDER = ("foundation", "presets", "patches", "networks", "classifiers", "training", "tracking", "baselines",
+         "registry", "package", "io", "bench", "integrations", "cli")
+#: lower layers a layer has no business importing (they are not beneath it in the data flow)
+NOT_BELOW = {
+    "patches": {"presets"}, "networks": {"presets", "patches"}, "classifiers": {"presets"},
+    "training": {"presets", "networks"}, "baselines": {"presets", "patches", "classifiers", "training", "tracking"},
+    "io": {"presets", "patches", "networks", "classifiers", "training", "tracking", "baselines", "registry",
+           "package"},
+    "bench": {"presets", "patches", "tracking", "baselines"},  # it runs trackers through the registry only
 }
-ALLOWED["cli"] = ALLOWED["integrations"] = set(ALLOWED) | {"cli", "integrations"}
+ALLOWED = {layer: set(ORDER[: i + 1]) - NOT_BELOW.get(layer, set()) for i, layer in enumerate(ORDER)}
 
 
 def test_layers_name_every_module():
     assert layer("caftrack.tracking.tracker") == "tracking" and layer("caftrack.foundation.boxes") == "foundation"
-    assert layer("caftrack.tracking.warping") == "state" and layer("caftrack.classifiers.hog") == "classifiers"
+    assert layer("caftrack.patches.warping") == "patches" and layer("caftrack.networks.hog") == "networks"
+    assert layer("caftrack.tracking.config") == "tracking"  # no per-file exception
     assert layer("caftrack.io.otb") == "io" and layer("caftrack.bench") == "bench"
     unknown = sorted(m for m in _graph() if layer(m) not in ALLOWED)
     assert not unknown, unknown
@@ -115,5 +112,5 @@ def test_package_root_holds_only_the_public_api_and_subpackages():
     modules = sorted(p.name for p in root.glob("*.py"))
     assert modules == ["__init__.py", "registry.py"], modules
     packages = sorted(p.name for p in root.iterdir() if p.is_dir() and (p / "__init__.py").exists())
-    assert packages == ["baselines", "bench", "classifiers", "cli", "foundation", "integrations", "io", "tracking",
-                        "training"], packages
+    assert packages == ["baselines", "bench", "classifiers", "cli", "foundation", "integrations", "io", "networks",
+                        "patches", "presets", "tracking", "training"], packages

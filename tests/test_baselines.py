@@ -110,7 +110,7 @@ def test_nano_job_fingerprints_hold_opencv_onnxruntime_and_the_models():
     import onnxruntime
 
     from caftrack.bench.job_record import tracker_fingerprint
-    from caftrack.classifiers.nanotrack import MODEL_FILES
+    from caftrack.networks.nanotrack import MODEL_FILES
 
     models = {role: digest for role, (_, digest) in MODEL_FILES.items()}
     assert tracker_fingerprint("opencv-nano") == {"name": "opencv-nano", "family": "opencv",

@@ -6,10 +6,11 @@ from __future__ import annotations
 
 import pytest
 
+from caftrack.classifiers.catalog import CLASSIFIERS, REFINERS
 from caftrack.cli import main
 from caftrack.foundation.errors import ConfigError
 from caftrack.registry import parse
-from caftrack.tracking.config import RENAMED, SECTIONS, CAFConfig, field_names
+from caftrack.tracking.config import LOOP_SECTIONS, RENAMED, CAFConfig, field_names, section_classes
 
 CLIP = "data/clips/CarDark-100"
 
@@ -64,11 +65,42 @@ def test_the_cli_refuses_them_with_exit_2_before_tracking(name, tmp_path, capfd)
 def test_ranges_are_declared_for_every_number():
     import dataclasses
 
-    for cls in SECTIONS.values():
+    for cls in section_classes().values():
         for f in dataclasses.fields(cls):
             if isinstance(f.default, (int, float)) and not isinstance(f.default, bool):
                 m = f.metadata
                 assert m.get("hi") is not None, f"{cls.KEY}.{f.name} has no upper bound"
+
+
+def test_each_classifier_owns_its_settings_and_the_loop_holds_none():
+    """A classifier's (or refiner's) sections are declared in its own module or its folder, and
+    tracking/config.py declares only the loop's (issue 30)."""
+    owners = {**CLASSIFIERS, **REFINERS}
+    for name, cls in owners.items():
+        assert cls.sections, f"{name} declares no settings"
+        own = cls.sections[0]
+        assert own.__module__.rsplit(".", 1)[0] in cls.__module__ or own.__module__ == cls.__module__, name
+        assert not own.__module__.startswith("caftrack.tracking"), name
+    assert all(c.__module__ == "caftrack.tracking.config" for c in LOOP_SECTIONS)
+    loop = {c.KEY for c in LOOP_SECTIONS}
+    assert loop == {"particles", "motion", "fusion", "update", "recovery"}
+    assert set(section_classes()) == loop | {s.KEY for c in owners.values() for s in c.sections}
+    import caftrack.tracking.config as config
+
+    declared = {v.KEY for v in vars(config).values() if isinstance(v, type) and hasattr(v, "KEY") and v.KEY}
+    assert declared == loop
+
+
+def test_a_config_is_immutable_and_compared_by_value():
+    cfg = CAFConfig.plus()
+    with pytest.raises(AttributeError, match="immutable"):
+        cfg.seed = 3  # type: ignore[misc]
+    assert cfg == CAFConfig.plus() and hash(cfg) == hash(CAFConfig.plus()) and cfg != CAFConfig()
+    assert cfg.to_dict()["siamese"]["box_size"] is True and cfg.to_dict()["classifiers"] == cfg.classifiers
+    with pytest.raises(AttributeError, match="no section 'siamse'"):
+        cfg.siamse  # noqa: B018
+    with pytest.raises(ConfigError, match="unknown parameter siamse"):
+        CAFConfig(siamse={})
 
 
 def test_messages_say_int_and_finite():

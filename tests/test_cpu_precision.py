@@ -10,7 +10,7 @@ import pytest
 
 from caftrack import CAFConfig, CAFTracker
 from caftrack.foundation import cpu
-from caftrack.tracking.config import PLUS
+from caftrack.presets import settings as preset_settings
 
 
 @pytest.fixture
@@ -48,7 +48,8 @@ def test_auto_is_bfloat16_only_with_units_in_use(units, monkeypatch):
 
 
 def test_the_default_preset_runs_float32_without_units_and_says_so(units, caplog):
-    assert PLUS["autoencoder.precision"] == PLUS["autoencoder.tune_precision"] == "auto"
+    plus = preset_settings("caf-plus")
+    assert plus["autoencoder.precision"] == plus["autoencoder.tune_precision"] == "auto"
     units(False)
     with caplog.at_level(logging.WARNING, logger="caftrack"):
         tracker = CAFTracker(CAFConfig.plus())

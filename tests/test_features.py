@@ -8,7 +8,7 @@ import pytest
 import torch
 
 from caftrack.classifiers.autoencoder.features import gradient_magnitude, normalize, patch_features, to_gray
-from caftrack.tracking.warping import box_to_state, warp_patches
+from caftrack.patches.warping import box_to_state, warp_patches
 from caftrack.training.train import channel_features
 
 FIXTURE = Path(__file__).parent / "fixtures" / "cifar10-test-gray-500.npy"

@@ -1,5 +1,6 @@
-"""``autoencoder.online_frozen_layers``: the online fine-tuning keeps the encoder's first layer
-fixed and tunes the layers above it (MDNet's online rule), computed once instead of per iteration."""
+"""The encoder classifier's fine-tuning with its first layer fixed (``fine_tune(frozen=1)``: MDNet's
+online rule), computed once instead of per iteration. The tracker's switch for it
+(``autoencoder.online_frozen_layers``) was tried and removed; the network keeps the ability."""
 
 from __future__ import annotations
 
@@ -10,7 +11,7 @@ import numpy as np
 import pytest
 import torch
 
-from caftrack import CAFConfig, CAFTracker
+from caftrack import CAFConfig
 from caftrack.bench.datasets import load_folder_sequence
 from caftrack.foundation.errors import ConfigError
 from encoder_samples import gray_network as _network
@@ -79,26 +80,6 @@ def test_bounds_are_checked():
     x, y = _data()
     with pytest.raises(ValueError, match="frozen"):
         _network().fine_tune(x, y, 1, 1.0, 2e-3, frozen=2)  # the code layer always learns
-    with pytest.raises(ConfigError, match="online_frozen_layers"):
-        CAFConfig().replace(autoencoder__online_frozen_layers=2)
-
-
-def test_the_tracker_keeps_the_first_layer_it_had_after_the_first_frame(clip):
-    """On the bundled clip with fine-tuning on every frame (tau = 1): the first layer is what the
-    first frame's fine-tuning made it, the code layer moved on; with 0 both moved."""
-    frames, gt = clip
-    cfg = CAFConfig(threads=1, seed=0).replace(particles__num_particles=200, update__threshold=1.0)
-    layers = {}
-    for frozen in (0, 1):
-        tracker = CAFTracker(cfg.replace(autoencoder__online_frozen_layers=frozen))
-        tracker.init(frames[0], gt[0])
-        first = {c.name: copy.deepcopy(c.net.state_dict()) for c in tracker._classifiers}
-        updated = [tracker.update(f).info["updated"] for f in frames[1:5]]
-        assert all(updated)
-        layers[frozen] = {c.name: (first[c.name], c.net.state_dict()) for c in tracker._classifiers}
-    for name in ("gray", "gradient"):
-        start, end = layers[1][name]
-        assert torch.equal(start["encoder.0.weight"], end["encoder.0.weight"])
-        assert not torch.equal(start["encoder.2.weight"], end["encoder.2.weight"])
-        start, end = layers[0][name]
-        assert not torch.equal(start["encoder.0.weight"], end["encoder.0.weight"])
+    # the tracker's switch is gone (tried, off: docs/caf-plus.md "What did not work")
+    with pytest.raises(ConfigError, match="unknown parameter autoencoder.online_frozen_layers"):
+        CAFConfig().replace(autoencoder__online_frozen_layers=1)

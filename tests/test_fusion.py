@@ -4,7 +4,8 @@
 import pytest
 import torch
 
-from caftrack.tracking.config import FUSION_MODES, CAFConfig
+from caftrack.presets import settings as preset_settings
+from caftrack.tracking.config import CAFConfig
 from caftrack.tracking.fusion import adaptive_weights, fuse, fusion_weights, gated, state_mean_variance, top_count
 
 
@@ -82,7 +83,8 @@ def test_eq8_fused_confidence():
 def test_fixed_rules():
     states, conf = _states([0.0, 1.0, 2.0]), torch.rand((2, 3))
     def rule(mode, m=2):
-        return fusion_weights(CAFConfig().replace(**FUSION_MODES[mode]).fusion, states, conf[:m]).tolist()
+        settings = {} if mode == "adaptive" else preset_settings(f"caf-{mode}")
+        return fusion_weights(CAFConfig().replace(**settings).fusion, states, conf[:m]).tolist()
     assert rule("average") == [0.5, 0.5]
     assert rule("gray") == [1.0, 0.0]
     assert rule("gradient") == [0.0, 1.0]
@@ -116,10 +118,6 @@ def test_eq8_with_a_gate_multiplies_by_that_classifiers_confidence():
     # gate = classifier 2: a particle it rejects (c = 0) cannot win, whatever the others say
     assert gated(fuse(conf, w), conf, 2).tolist() == pytest.approx([plain[0] * 1.0, 0.0, plain[2] * 0.5])
     assert gated(fuse(conf, w), conf, None).tolist() == pytest.approx(plain)
-    # fusion.gate_by_presence: the gate's power is its presence; 0.25 -> c ** 0.25, 0 -> no gate
-    assert gated(fuse(conf, w), conf, 2, 0.25).tolist() == pytest.approx(
-        [plain[0] * 1.0, 0.0, plain[2] * 0.5 ** 0.25])
-    assert gated(fuse(conf, w), conf, 2, 0.0).tolist() == pytest.approx(plain)
 
 
 def test_gate_and_signal_must_be_one_of_the_classifiers():

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from caftrack.classifiers.hog import NUM_CHANNELS, fhog, fhog_batch
+from caftrack.networks.hog import NUM_CHANNELS, fhog, fhog_batch
 
 
 def test_horizontal_ramp_hand_computed():

@@ -1,4 +1,4 @@
-"""caftrack's NanoTrack (caftrack.classifiers.nanotrack, caftrack.baselines.nanotrack) against
+"""caftrack's NanoTrack (caftrack.networks.nanotrack, caftrack.baselines.nanotrack) against
 OpenCV's ``cv2.TrackerNano`` (the ``opencv-nano`` baseline), on synthetic truth, and its files.
 
 Tolerances. With ``runtime="cv2"`` both run the same networks on the same engine, so the only
@@ -24,7 +24,9 @@ import pytest
 from caftrack.baselines.nanotrack import NanoTrackReplica
 from caftrack.baselines.opencv import OpenCVTracker
 from caftrack.bench.datasets import load_otb_sequence
-from caftrack.classifiers.nanotrack import (
+from caftrack.foundation.errors import BoxError, ConfigError, WeightsError
+from caftrack.io.frames import open_source
+from caftrack.networks.nanotrack import (
     MODEL_FILES,
     NanoTrackNet,
     NanoTrackParams,
@@ -33,8 +35,6 @@ from caftrack.classifiers.nanotrack import (
     nanotrack_model_paths,
     shipped_models_dir,
 )
-from caftrack.foundation.errors import BoxError, ConfigError, WeightsError
-from caftrack.io.frames import open_source
 
 ROOT = Path(__file__).resolve().parents[1]
 CLIP = ROOT / "data" / "clips" / "CarDark-100"

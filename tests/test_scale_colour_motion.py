@@ -11,8 +11,8 @@ import torch
 from caftrack.classifiers.color_model import ColorModel, bin_indices
 from caftrack.classifiers.scale_filter import ScaleFilter
 from caftrack.classifiers.search_window import cut_patch, window_around
+from caftrack.patches.warping import box_to_state, state_to_box, states_to_boxes
 from caftrack.tracking.motion import bound_aspect, seed_states, target_size, transition_std, velocity
-from caftrack.tracking.warping import box_to_state, state_to_box, states_to_boxes
 
 
 def _textured(scale: float, seed: int = 0):

@@ -14,10 +14,10 @@ import torch
 from caftrack.classifiers.base import FrameView
 from caftrack.foundation.boxes import iou_many
 from caftrack.foundation.errors import ConfigError
+from caftrack.patches.warping import box_to_state
 from caftrack.registry import make_tracker
 from caftrack.tracking.config import CAFConfig
 from caftrack.tracking.tracker import CAFTracker, classifier_class
-from caftrack.tracking.warping import box_to_state
 
 CLIP = Path(__file__).resolve().parents[1] / "data" / "clips" / "CarDark-100"
 W, H = 320, 240
@@ -57,7 +57,8 @@ def _scene(places) -> tuple[list[np.ndarray], list[tuple[float, float, float, fl
 def _siamese(frame, box, **settings):
     cfg = CAFConfig.plus(**M5, **(settings or PROB))
     cls = classifier_class("siamese")
-    clf = cls("siamese", cfg, torch.Generator().manual_seed(0), cls.load(cfg, ("siamese",)))
+    handed = cfg.settings_for(cls)
+    clf = cls("siamese", handed, torch.Generator().manual_seed(0), cls.load(handed, ("siamese",)))
     clf.start(FrameView(frame), box)
     return clf
 
@@ -102,52 +103,34 @@ def test_overlap_readout_prefers_the_right_size():
     sizes[:, 2] *= torch.tensor([0.5, 1.0, 2.0], dtype=torch.float64)
     conf = clf.score(view, sizes).numpy()
     assert conf[1] > 0.6 and conf[1] > 1.5 * conf[0] and conf[1] > 1.5 * conf[2]
-    clf.config = CAFConfig.plus(**M5, **PROB)
+    clf.config = CAFConfig.plus(**M5, **PROB).settings_for(type(clf))
     same = clf.score(view, sizes).numpy()  # the probability alone ignores the size
     assert np.allclose(same, same[1])
 
 
-def test_size_calibration_divides_the_networks_sizes_by_its_first_frame_bias():
-    """``siamese.size_calibration``: the bias is the network's box at the first box's centre over the
-    first box (measured here with a search of our own); the box read at the estimate keeps its centre
-    and has its sizes divided by the bias; a regressed box 3 x as wide and a fifth as tall gives a bias
-    clipped to (1.5, 1/1.5); off, nothing is divided."""
-    (f0, f1), (b0, b1) = _scene([(100, 90), (106, 93)])
-    plain = _siamese(f0, b0)
-    assert plain.bias == (1.0, 1.0)
-    clf = _siamese(f0, b0, **PROB, **{"siamese.size_calibration": True})
+def test_report_calibration_divides_the_reported_box_and_leaves_the_tracking_alone():
+    """``siamese.report_calibration``: the first frame's bias is the network's box at the first box's
+    centre over the first box (measured here with a search of our own), clipped to [1/1.5, 1.5]; a
+    box is reported with its sides divided by it about the same centre. In caf-plus over a
+    synthetic video every reported box has the centre of the box tracked without the setting, to
+    float rounding, and its sides divided by the bias."""
+    (f0, _), (b0, _) = _scene([(100, 90), (106, 93)])
+    clf = _siamese(f0, b0, **{"siamese.report_calibration": True})
     x, y, w, h = b0
     center = (x + (w - 1) / 2, y + (h - 1) / 2)
-    found = plain._search(FrameView(f0), center, (w, h)).boxes_at(np.array([[center[0] + 0.5, center[1] + 0.5]]))[0]
-    np.testing.assert_allclose(clf.bias, (found[2] / w, found[3] / h), rtol=1e-6)
-    assert clf.bias != (1.0, 1.0)
-    for c in (plain, clf):
-        view = FrameView(f1, 2)
-        view.prediction = box_to_state(b0)
-        c.look(view)
-    estimate = box_to_state(b1)
-    raw, _ = plain.box_at(estimate)
-    cal, _ = clf.box_at(estimate)
-    np.testing.assert_allclose(cal[2:], raw[2:] / np.array(clf.bias), rtol=1e-5)
-    np.testing.assert_allclose(cal[:2] + cal[2:] / 2, raw[:2] + raw[2:] / 2, atol=1e-4)
+    found = clf._search(FrameView(f0), center, (w, h)).boxes_at(np.array([[center[0] + 0.5, center[1] + 0.5]]))[0]
+    measured = clf.report_bias
+    np.testing.assert_allclose(measured, (found[2] / w, found[3] / h), rtol=1e-6)
+    assert measured != (1.0, 1.0)
 
     class Regressed:  # a search whose box is 3 x as wide and a fifth as tall as the given box
         def boxes_at(self, points):
             return np.array([[x, y, 3 * w, h / 5]])
 
+    search = clf._search
     clf._search = lambda *args: Regressed()
     assert clf._first_frame_bias(FrameView(f0), b0) == (1.5, 1 / 1.5)
-
-
-def test_report_calibration_divides_the_reported_box_and_leaves_the_tracking_alone():
-    """``siamese.report_calibration``: the first frame's bias (the one size_calibration measures) is
-    kept for the report only (``bias`` stays (1, 1)); a box is reported with its sides divided by it
-    about the same centre. In caf-plus over a synthetic video every reported box has the centre of
-    the box tracked without the setting, to float rounding, and its sides divided by the bias."""
-    (f0, _), (b0, _) = _scene([(100, 90), (106, 93)])
-    measured = _siamese(f0, b0, **{"siamese.size_calibration": True}).bias
-    clf = _siamese(f0, b0, **{"siamese.report_calibration": True})
-    assert clf.bias == (1.0, 1.0) and clf.report_bias == measured != (1.0, 1.0)
+    clf._search = search
     x, y, w, h = clf.report((10.0, 20.0, 30.0, 40.0))
     assert (w, h) == pytest.approx((30.0 / measured[0], 40.0 / measured[1]))
     assert (x + (w - 1) / 2, y + (h - 1) / 2) == pytest.approx((10.0 + 14.5, 20.0 + 19.5))
@@ -183,7 +166,7 @@ def test_redetect_finds_the_target_anywhere_in_the_frame():
 def test_redetect_on_two_threads_finds_what_one_thread_finds(monkeypatch):
     """The whole-frame search runs its crops on two threads with onnxruntime: the same find, to
     the last bit, as the crops one after another (what cv2.dnn's nets, not thread-safe, get)."""
-    from caftrack.classifiers.nanotrack import NanoTrackNet
+    from caftrack.networks.nanotrack import NanoTrackNet
 
     (f0, f1), (b0, b1) = _scene([(20, 20), (240, 170)])
     clf = _siamese(f0, b0, **{"siamese.readout": "margin"})
@@ -196,31 +179,6 @@ def test_redetect_on_two_threads_finds_what_one_thread_finds(monkeypatch):
     serial = clf.redetect(FrameView(f1, 2), (b0[2], b0[3]), max_crops=16)
     assert threaded is not None and threaded == serial
     assert not NanoTrackNet(runtime="cv2").thread_safe
-
-
-def test_size_rate_from_the_readout_falls_where_the_target_is_gone():
-    """``siamese.size_rate = "readout"``: the size blend's confidence is the margin over the
-    reference, high on the target (as the probability), low where the target has gone, where the
-    probability of the map stays higher (it saturates)."""
-    (f0, f1, f2), (b0, b1, _) = _scene([(100, 90), (104, 92), None])
-    margin = {"siamese.readout": "margin", "siamese.overlap": True}
-    rates = {}
-    for rate in ("prob", "readout"):
-        clf = _siamese(f0, b0, **margin, **{"siamese.size_rate": rate})
-        first = FrameView(f0, 1)
-        first.prediction = box_to_state(b0)
-        clf.look(first)  # the reference peak
-        found = []
-        for frame in (f1, f2):
-            view = FrameView(frame, 2)
-            view.prediction = box_to_state(b1)
-            clf.look(view)
-            box, conf = clf.box_at(box_to_state(b1))
-            found.append(conf)
-        rates[rate] = found
-    assert rates["readout"][0] > 0.8 and rates["prob"][0] > 0.8  # on the target: both confident
-    assert rates["readout"][1] < rates["prob"][1]  # gone: the read-out's falls further
-    assert rates["readout"][1] < 0.5 * rates["readout"][0]
 
 
 def _track(name, frames, box):
@@ -317,72 +275,14 @@ def test_the_likelihood_gate_follows_the_lost_state():
     frames, boxes = _scene(_path()[:2])
     tracker.init(frames[0], boxes[0])
     siamese = tracker.classifier_names.index("siamese")
-    assert tracker._likelihood_gate() == (None, 1.0)
+    assert tracker._likelihood_gate() is None
     tracker._recovery.low = cfg.recovery.frames
-    assert tracker._likelihood_gate() == (siamese, 1.0)
+    assert tracker._likelihood_gate() == siamese
     tracker._recovery.observe(1.0)  # one confident frame ends the loss
-    assert tracker._likelihood_gate() == (None, 1.0)
-    assert CAFTracker(CAFConfig.plus(**{"fusion.gate_while_lost": False}))._likelihood_gate() == (None, 1.0)
+    assert tracker._likelihood_gate() is None
+    assert CAFTracker(CAFConfig.plus(**{"fusion.gate_while_lost": False}))._likelihood_gate() is None
     with pytest.raises(ConfigError, match="gate_while_lost needs fusion.signal"):
         CAFConfig.plus(**{"fusion.gate_while_lost": True, "fusion.signal": ""})
-
-
-def _learned_frames(name, frames, box):
-    """The frame numbers each classifier was taught (a spy on the colour model's learn)."""
-    tracker = make_tracker(name, seed=0, threads=1)
-    tracker.init(frames[0], box)
-    colour = tracker._classifiers[tracker.classifier_names.index("color")]
-    taught, learn = [], colour.learn
-    colour.learn = lambda view, estimate, step: taught.append(view.number) or learn(view, estimate, step)
-    results = [tracker.update(f) for f in frames[1:]]
-    return taught, results
-
-
-def test_a_lost_target_is_learned_again_only_where_the_referee_vouches_for_it():
-    """update.learn_when_vouched: while lost, nothing is learned from the empty background (the
-    network does not vouch for it), but the frame where the car is back and the network scores
-    the estimate at least recovery.min_score is learned from, though the target was still lost."""
-    frames, boxes = _scene(_path())
-    base = {**RECOVER, "fusion.gate": "", "fusion.signal": "siamese", "fusion.gate_while_lost": "true"}
-    paused, _ = _learned_frames(_variant(**base), frames, boxes[0])
-    vouched, results = _learned_frames(_variant(**base, **{"update.learn_when_vouched": "true"}), frames, boxes[0])
-    lost = [False] + [bool(r.info["lost"]) for r in results]  # lost[i]: after frame i + 1
-    back = 27  # frame numbers are 1-based: the car is back from frame 27
-    assert lost[back - 2]  # frame 27 is scored while the target is lost
-    assert not [n for n in paused if lost[n - 2]]  # the pause: nothing learned while lost
-    assert [n for n in vouched if lost[n - 2]] == [back]  # vouched: only the car's return
-    gt = np.array(boxes[-14:])
-    assert iou_many(np.array([r.box for r in results[-14:]]), gt)[-8:].mean() > 0.6
-
-
-def test_hold_size_keeps_the_size_of_a_lost_target():
-    """recovery.hold_size: on every frame scored while the target is lost, the box keeps the size
-    it had (no find in the empty frames moves it: without the own track, whose find on every lost
-    frame brings its size); the car is still found again where it returns."""
-    frames, boxes = _scene(_path())
-    base = {**RECOVER, "fusion.gate": "", "fusion.signal": "siamese", "fusion.gate_while_lost": "true",
-            "recovery.local_first": "false"}
-    held = _track(_variant(**base, **{"recovery.hold_size": "true"}), frames, boxes[0])
-    free = _track(_variant(**base), frames, boxes[0])
-    lost = [bool(r.info.get("lost", False)) for r in held]
-    scored_lost = [i for i in range(1, len(held)) if lost[i - 1] and boxes[i] is None]  # (a find has its size)
-    assert len(scored_lost) >= 5
-    for i in scored_lost:
-        assert held[i].box[2:] == pytest.approx(held[i - 1].box[2:], abs=1e-9)
-    assert any(free[i].box[2:] != pytest.approx(free[i - 1].box[2:], abs=1e-9) for i in scored_lost)
-    gt = np.array(boxes[-14:])
-    assert iou_many(np.array([r.box for r in held[-14:]]), gt)[-8:].mean() > 0.6
-
-
-def test_hold_size_sets_the_predictions_scale_and_aspect_on_the_estimate_and_particles():
-    from caftrack.tracking.recovery import hold_size
-
-    prediction = torch.tensor([10.0, 20.0, 1.5, 0.1, 0.8, 0.2], dtype=torch.float64)
-    estimate = torch.tensor([12.0, 21.0, 3.0, 0.3, 1.2, 0.0], dtype=torch.float64)
-    particles = torch.tensor([[1.0, 2.0, 2.0, 0.0, 1.0, 0.0], [3.0, 4.0, 0.5, 0.0, 2.0, 0.1]], dtype=torch.float64)
-    hold_size(estimate, particles, prediction)
-    assert estimate.tolist() == [12.0, 21.0, 1.5, 0.3, 0.8, 0.0]  # centre, rotation and skew unchanged
-    assert particles.tolist() == [[1.0, 2.0, 1.5, 0.0, 0.8, 0.0], [3.0, 4.0, 1.5, 0.0, 0.8, 0.1]]
 
 
 def test_recovery_searches_on_every_kth_lost_frame_and_not_when_no_find_could_pass():

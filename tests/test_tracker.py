@@ -9,7 +9,7 @@ from caftrack import CAFTracker
 from caftrack.bench.datasets import load_folder_sequence
 from caftrack.foundation.boxes import iou_many
 from caftrack.foundation.errors import BoxError, FrameError
-from caftrack.tracking.config import FUSION_MODES
+from caftrack.presets import settings as preset_settings
 
 CLIP = Path(__file__).resolve().parents[1] / "data" / "clips" / "CarDark-100"
 
@@ -49,7 +49,7 @@ def test_result_reports_weights_confidence_and_updates(clip):
         assert a1 >= 0 and a2 >= 0 and a1 + a2 == pytest.approx(1.0)
         assert 0.0 < r.confidence < 1.0
         assert r.info["updated"] == (r.confidence < 0.8)
-    gray = _run(CAFTracker(particles__num_particles=300, **FUSION_MODES["gray"]), frames[:3], seq.init_box)[1:]
+    gray = _run(CAFTracker(particles__num_particles=300, **preset_settings("caf-gray")), frames[:3], seq.init_box)[1:]
     assert all((r.info["weight_gray"], r.info["weight_gradient"]) == (1.0, 0.0) for r in gray)
 
 

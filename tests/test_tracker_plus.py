@@ -1,8 +1,11 @@
-"""caf-plus end to end, and the paper's caf held to its recorded boxes.
+"""Every preset, read from its data file (src/caftrack/presets/), gives the boxes its release gave;
+caf-plus end to end.
 
-* ``caf`` and its three ablations must give exactly the boxes they gave before caf-plus
-  existed (``fixtures/caf-cardark100-boxes.txt``, recorded from the code before any caf-plus
-  lever was added: threads=1, seed 0, shipped weights);
+* every preset file names a parent that exists, a version, a description and the fixture that
+  pins its boxes on the bundled clip (seed 0, threads 1): ``caf`` and its three ablations recorded
+  from the code before any caf-plus lever was added, ``caf-plus-0.1`` from commit b4ff40d,
+  ``caf-plus-0.2`` from 0693bc7, the later ones from 0.9.0's code before the redesign of issue 30
+  (so nothing but code moved); the registry, ``tracker_name`` and ``caftrack trackers`` read them;
 * ``caf-plus`` on the bundled clip (bar from measurement: mean IoU 0.926 / 0.918 / 0.926 with
   seeds 0 / 1 / 2);
 * on OTB Deer (fast motion and blur, in ../shared), where the paper's random walk loses the
@@ -17,14 +20,14 @@ import pytest
 from caftrack import CAFConfig, CAFTracker
 from caftrack.bench.datasets import load_folder_sequence, load_otb_sequence
 from caftrack.foundation.boxes import iou_many
-from caftrack.registry import make_tracker
-from caftrack.tracking.config import FUSION_MODES, PLUS, PLUS_01, PLUS_02, PLUS_03, PLUS_05, PLUS_06, PLUS_07, PLUS_08
+from caftrack.foundation.cpu import bfloat16_is_native, cpu_flags, resolve_precision
+from caftrack.presets import presets, settings
+from caftrack.registry import ENTRIES, make_tracker, parse
 
 ROOT = Path(__file__).resolve().parents[1]
 CLIP = ROOT / "data" / "clips" / "CarDark-100"
-FIXTURE = ROOT / "tests" / "fixtures" / "caf-cardark100-boxes.txt"
-FIXTURE_01 = ROOT / "tests" / "fixtures" / "caf-plus-0.1-cardark100-boxes.txt"
-FIXTURE_02 = ROOT / "tests" / "fixtures" / "caf-plus-0.2-cardark100-boxes.txt"
+FIXTURES = ROOT / "tests" / "fixtures"
+PRESETS = presets()
 
 
 @pytest.fixture(scope="module")
@@ -37,123 +40,74 @@ def _boxes(tracker, frames, box):
     return np.array([r.box for r, _ in tracker.track(frames, box)])
 
 
-def _recorded() -> dict[str, np.ndarray]:
-    rows: dict[str, list] = {}
-    for line in FIXTURE.read_text().splitlines():
-        if line.startswith("#") or not line.strip():
-            continue
-        fusion, _, *box = line.split()
-        rows.setdefault(fusion, []).append([float(v) for v in box])
-    return {k: np.array(v) for k, v in rows.items()}
-
-
-@pytest.mark.parametrize("fusion", ["adaptive", "average", "gray", "gradient"])
-def test_caf_boxes_are_unchanged(clip, fusion):
-    seq, frames = clip
-    want = _recorded()[fusion]
-    got = _boxes(CAFTracker(CAFConfig().replace(**FUSION_MODES[fusion]), threads=1), frames[: len(want)], seq.init_box)
-    assert got.shape == want.shape
-    assert np.abs(got - want).max() < 1e-3  # the fixture has 6 decimals
-
-
-def test_plus_preset_values_and_names():
-    cfg = CAFConfig.plus()
-    cfg08 = CAFConfig().replace(**PLUS_08)
-    documented = {  # docs/caf-plus.md "The levers" and its tuning tables
-        "classifiers": ("gray", "gradient", "dcf", "color", "siamese"), "particles.num_particles": 400,
-        "particles.transition_std": (0.0,) * 6, "motion.relative_translation_std": 0.1,
-        "motion.relative_scale_std": 0.01, "motion.relative_aspect_std": 0.0, "motion.velocity": 0.0,
-        "dcf.seed_fraction": 0.25, "window.padding": 2.0, "siamese.seed_fraction": 0.25,
-        "siamese.readout": "margin", "siamese.overlap": True, "siamese.box_size": True, "scale.enabled": False,
-        "motion.aspect_bound": 0.0, "fusion.signal": "siamese", "update.gate": 0.3, "update.pause_when_lost": True,
-        "autoencoder.keep_first_positives": True, "recovery.enabled": True, "recovery.threshold": 0.15,
-        "recovery.gain": 2.0}
-    assert PLUS_02 == documented
-    documented.update({"fusion.gate_while_lost": True, "autoencoder.precision": "bfloat16",
-                       "autoencoder.tune_precision": "bfloat16"})  # round 5 (0.3)
-    assert PLUS_03 == documented
-    assert make_tracker("caf-plus-0.3").name == "caf-plus-0.3"
-    documented.update({"recovery.local_first": True, "recovery.local_score": 0.0,  # round 6 (0.4)
-                       "particles.num_particles": 300})  # round 7 (0.5)
-    assert PLUS_05 == documented
-    assert make_tracker("caf-plus-0.5").name == "caf-plus-0.5"
-    assert make_tracker("caf-plus-0.5").config == cfg08.replace(autoencoder__tune_interval=1,
-                                                              window__learn_from_look=False,
-                                                              autoencoder__tune_solver="autograd",
-                                                              siamese__report_calibration=False)
-    documented.update({"autoencoder.tune_interval": 2, "window.learn_from_look": True})  # round 8 (0.6)
-    assert PLUS_06 == documented
-    assert make_tracker("caf-plus-0.6").name == "caf-plus-0.6"
-    assert make_tracker("caf-plus-0.6").config == cfg08.replace(autoencoder__tune_solver="autograd",
-                                                              siamese__report_calibration=False)
-    documented.update({"autoencoder.tune_solver": "gram"})  # round 9 (0.7)
-    assert PLUS_07 == documented
-    assert make_tracker("caf-plus-0.7").name == "caf-plus-0.7"
-    assert make_tracker("caf-plus-0.7").config == cfg08.replace(autoencoder__tune_solver="gram",
-                                                              siamese__report_calibration=False)
-    documented.update({"autoencoder.tune_solver": "joint",  # round 10 (0.8)
-                       "siamese.report_calibration": True})  # round 11 (0.8)
-    assert PLUS_08 == documented
-    assert make_tracker("caf-plus-0.8").name == "caf-plus-0.8"
-    assert make_tracker("caf-plus-0.8").config == cfg08 == cfg.replace(autoencoder__precision="bfloat16",
-                                                              autoencoder__tune_precision="bfloat16",
-                                                              fusion__cascade=(), fusion__cascade_keep=0,
-                                                              autoencoder__tune_interval=2)
-    documented.update({"autoencoder.precision": "auto", "autoencoder.tune_precision": "auto",  # round 12 (0.9)
-                       "fusion.cascade": ("gray", "gradient"), "fusion.cascade_keep": 30,
-                       "autoencoder.tune_interval": 3})
-    assert PLUS == documented
-    assert {k: cfg.value(k) for k in documented} == documented
-    assert CAFTracker(cfg).name == "caf-plus" and CAFTracker().name == "caf"
-    assert CAFTracker(cfg.replace(motion__velocity=0.5)).name == "caf-custom"
-    assert make_tracker("caf-plus").config == cfg
-    assert make_tracker("caf-plus[particles.num_particles=400]").config == cfg.replace(particles__num_particles=400)
-    old = make_tracker("caf-plus-0.1")
-    assert old.name == "caf-plus-0.1" and old.config.classifiers == ("gray", "gradient", "dcf", "color")
-    assert (old.config.motion.velocity, old.config.scale.enabled, old.config.motion.aspect_bound) == (0.5, True, 1.0)
-
-
-#: presets whose arithmetic is the same on every x86 vector width (PyTorch and NumPy only, one
-#: thread): held to their fixture to the last printed decimal everywhere. caf-plus-0.2 runs
-#: NanoTrack's networks on onnxruntime, whose convolutions take AVX-512 or AVX2 kernels by the
-#: CPU's flags (no variable caps them); an AVX2 EPYC put its boxes up to 1.49 px from the fixture
-#: (issue 27), so there it is held to the same track and accuracy, not to the bit.
-SAME_ON_EVERY_ISA = ("caf-plus-0.1",)
-
-
-def _recording_isa() -> bool:
-    """Whether this CPU has the vector width the fixtures were recorded with (AVX-512: AMD EPYC
-    and Intel Xeon VMs), so onnxruntime picks the same kernels."""
-    from caftrack.foundation.cpu import cpu_flags
-
-    return "avx512f" in cpu_flags()
-
-
-def _fixture(path: Path) -> np.ndarray:
-    rows = [ln.split() for ln in path.read_text().splitlines() if ln and not ln.startswith("#")]
+def _fixture(spec: str) -> np.ndarray:
+    """A preset's ``fixture``: ``file`` (rows ``frame x y w h``) or ``file:label`` (rows ``label frame x y w h``)."""
+    file, _, label = spec.partition(":")
+    rows = [ln.split() for ln in (FIXTURES / file).read_text().splitlines() if ln.strip() and not ln.startswith("#")]
+    if label:
+        rows = [r[1:] for r in rows if r[0] == label]
     return np.array([[float(v) for v in r[1:]] for r in rows])
 
 
-@pytest.mark.parametrize("name, fixture, preset", [("caf-plus-0.1", FIXTURE_01, PLUS_01),
-                                                   ("caf-plus-0.2", FIXTURE_02, PLUS_02)])
-def test_earlier_caf_plus_presets_give_their_releases_boxes(clip, name, fixture, preset):
-    """The 0.1 and 0.2 presets, kept as caf-plus-0.1 and caf-plus-0.2, give the boxes those
-    releases' caf-plus gave: 0.1's recorded from commit b4ff40d (the classifier interface and
-    per-component config changed no number), 0.2's from commit 0693bc7 and again, byte for byte,
-    after round 5's settings were added. To the bit where the arithmetic is the same
-    (:data:`SAME_ON_EVERY_ISA`, or the recording's vector width); everywhere, the same track."""
+def test_every_preset_file_is_complete_and_its_chain_resolves():
+    assert {"caf", "caf-plus"} <= set(PRESETS) and len(PRESETS) >= 12
+    for name, p in PRESETS.items():
+        assert p.description and "\n" not in p.description, name
+        assert p.parent is None or p.parent in PRESETS, name
+        assert len(_fixture(p.fixture)) >= 30, name
+        if p.parent is not None:  # a child ships in its parent's release or later
+            assert tuple(map(int, p.version.split("."))) >= tuple(map(int, PRESETS[p.parent].version.split("."))), name
+        assert settings(name) == {**(settings(p.parent) if p.parent else {}), **p.diff}
+    # caf-plus is the newest caf-plus, a diff over the release before it
+    newest = max((p for p in PRESETS.values() if p.name.startswith("caf-plus")),
+                 key=lambda p: tuple(map(int, p.version.split("."))))
+    assert newest.name == "caf-plus" and PRESETS["caf-plus"].parent == "caf-plus-0.8"
+
+
+@pytest.mark.parametrize("name", list(PRESETS))
+def test_the_registry_tracker_name_and_config_read_the_preset_files(name):
+    cfg = CAFConfig.preset(name)
+    assert cfg == CAFConfig().replace(**settings(name))
+    assert ENTRIES[name].description == PRESETS[name].description
+    tracker = make_tracker(name)
+    assert tracker.name == name and tracker.config == cfg
+    assert CAFTracker(cfg).name == name  # one naming rule: a config names itself as the registry does
+    variant = "caf-plus[particles.num_particles=400]"
+    assert CAFTracker(CAFConfig.plus(particles__num_particles=400)).name == make_tracker(variant).name == variant
+    assert parse("caf[motion.velocity=0.5]").name == CAFTracker(CAFConfig().replace(motion__velocity=0.5)).name
+
+
+#: the CPU the fixtures of presets with Siamese (onnxruntime) or bfloat16 arithmetic were recorded
+#: on: AVX-512 with bfloat16 units (the 2-core AMD EPYC VM). onnxruntime's convolutions take
+#: AVX-512 or AVX2 kernels by the CPU's flags (no variable caps them), and oneDNN's bfloat16
+#: products differ without units; an AVX2 EPYC put caf-plus-0.2's boxes up to 1.49 px from its
+#: fixture (issue 27). There such presets are held to the same track and accuracy, not to the bit.
+def _exact_here(name: str) -> bool:
+    """Whether this CPU does ``name``'s arithmetic as the recording's did: PyTorch and NumPy on one
+    thread round alike on every x86 width (caf and caf-plus-0.1); with the Siamese network (and
+    bfloat16 products) the recording's vector width and units are needed."""
+    cfg = CAFConfig.preset(name)
+    if "siamese" not in cfg.classifiers and resolve_precision(cfg.autoencoder.precision) == "float32" \
+            and resolve_precision(cfg.autoencoder.tune_precision) == "float32":
+        return True
+    a = cfg.autoencoder
+    bf16 = "bfloat16" in (resolve_precision(a.precision), resolve_precision(a.tune_precision))
+    return "avx512f" in cpu_flags() and (not bf16 or bfloat16_is_native())
+
+
+@pytest.mark.parametrize("name", list(PRESETS))
+def test_every_preset_gives_its_fixtures_boxes(clip, name):
+    """Byte for byte (to the fixture's 6 decimals) where this CPU does the recording's arithmetic
+    (:func:`_exact_here`); everywhere, the same track (a kernel that rounds differently moves a box
+    by a pixel or two, and the particle filter carries it on) and the same accuracy."""
     seq, frames = clip
-    want = _fixture(fixture)
-    tracker = make_tracker(name, threads=1)
-    assert tracker.name == name and tracker.config == CAFConfig(threads=1).replace(**preset)
-    got = _boxes(tracker, frames[: len(want)], seq.init_box)
-    assert got.shape == want.shape == (100, 4)
-    # what must hold on every CPU: the same track (a kernel that rounds differently moves a box by
-    # a pixel or two, and the particle filter carries it on) and the same accuracy
+    want = _fixture(PRESETS[name].fixture)
+    got = _boxes(make_tracker(name, threads=1), frames[: len(want)], seq.init_box)
+    assert got.shape == want.shape
     assert iou_many(got, want).mean() >= 0.9
     truth = seq.ground_truth[: len(want)]
     assert abs(iou_many(got, truth).mean() - iou_many(want, truth).mean()) <= 0.03
-    if name in SAME_ON_EVERY_ISA or _recording_isa():
+    if _exact_here(name):
         assert np.abs(got - want).max() < 1e-5  # the fixtures have 6 decimals
 
 

@@ -5,7 +5,7 @@ import math
 import pytest
 import torch
 
-from caftrack.tracking.warping import affine_matrices, box_to_state, state_to_box, warp_patches
+from caftrack.patches.warping import affine_matrices, box_to_state, state_to_box, warp_patches
 
 
 def _linear_image(h=120, w=160):
@@ -74,7 +74,7 @@ def test_box_state_round_trip():
 def test_sampling_grid_is_the_affine_map_of_every_patch_pixel():
     """The separable grid equals (u, v, 1) @ M^T pixel by pixel: by hand for one matrix, and
     against the matrix product for random ones."""
-    from caftrack.tracking.warping import _sampling_grid
+    from caftrack.patches.warping import _sampling_grid
 
     m = torch.tensor([[[2.0, 0.5, 10.0], [-1.0, 3.0, -4.0]]])
     grid = _sampling_grid(m, 4)  # coordinates -1.5, -0.5, 0.5, 1.5
@@ -94,7 +94,7 @@ def test_axis_aligned_particles_take_the_general_grid_to_the_bit():
     """No rotation and no skew (every caf-plus particle, also -0.0): the shortcut grid is the
     general path's (affine_matrices + _sampling_grid) bit for bit, so are the patches; one rotated
     particle sends the whole batch down the general path."""
-    from caftrack.tracking.warping import _axis_aligned_grid, _sampling_grid
+    from caftrack.patches.warping import _axis_aligned_grid, _sampling_grid
 
     g = torch.Generator().manual_seed(3)
     states = box_to_state((40.0, 30.0, 37.0, 23.0)).repeat(200, 1)

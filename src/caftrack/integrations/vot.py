@@ -680,10 +680,32 @@ def _close(server, reason: str) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """``python -m caftrack.integrations.vot [--tracker NAME] ...``: the ``caftrack vot`` command."""
-    from ..cli import main as cli_main
+    """``python -m caftrack.integrations.vot [--tracker NAME] [--seed N] [--threads N] [--log CSV]``:
+    what the VOT toolkit's ``traxpython`` protocol runs; the same server and options as ``caftrack
+    vot`` (:mod:`caftrack.cli.vot`), parsed here with the standard library so that the protocol's
+    entry point does not reach up into the CLI."""
+    import argparse
+    import os
 
-    return cli_main(["vot", *(sys.argv[1:] if argv is None else argv)])
+    def at_least_one(text: str) -> int:
+        value = int(text)
+        if value < 1:
+            raise argparse.ArgumentTypeError(f"{value} is not >= 1")
+        return value
+
+    parser = argparse.ArgumentParser(prog="python -m caftrack.integrations.vot",
+                                     description="Serve a caftrack tracker over TraX (see caftrack vot --help).")
+    parser.add_argument("--tracker", default=None)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--threads", type=at_least_one, default=None)
+    parser.add_argument("--log", type=Path, default=None)
+    args = parser.parse_args(sys.argv[1:] if argv is None else argv)
+    name = args.tracker or os.environ.get(ENV_TRACKER) or DEFAULT_TRACKER
+    try:
+        return serve(name, seed=args.seed, threads=args.threads, log=args.log)
+    except CaftrackError as exc:  # one line and exit 2, as the CLI's
+        print(f"caftrack: error: {exc}", file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":  # pragma: no cover - exercised through the VOT toolkit in tests

@@ -72,10 +72,9 @@ def fuse(confidences: torch.Tensor, weights: torch.Tensor) -> torch.Tensor:
     return (weights.to(confidences.dtype)[:, None] * confidences).sum(0)
 
 
-def gated(fused: torch.Tensor, confidences: torch.Tensor, gate: int | None, power: float = 1.0) -> torch.Tensor:
+def gated(fused: torch.Tensor, confidences: torch.Tensor, gate: int | None) -> torch.Tensor:
     """caf-plus's ``fusion.gate``: the fused confidence of Eq. (8) times classifier ``gate``'s own
-    to the ``power`` (1: a particle it rejects cannot win; 0: no gate); ``fused`` itself when
-    ``gate`` is None (the paper)."""
-    if gate is None or power == 0.0:
+    (a particle it rejects cannot win); ``fused`` itself when ``gate`` is None (the paper)."""
+    if gate is None:
         return fused
-    return fused * (confidences[gate] if power == 1.0 else confidences[gate].pow(power))
+    return fused * confidences[gate]

@@ -191,8 +191,7 @@ class CAFTracker(Tracker):
         conf = self._score(view, states, clock)
         weights = fusion_weights(self.config.fusion, states, conf)  # Eq. (1)-(5)
         fused = fuse(conf, weights)  # Eq. (8); tau is on its max (III.C)
-        referee, power = self._likelihood_gate()
-        final = gated(fused, conf, referee, power)  # times the gate classifier's confidence
+        final = gated(fused, conf, self._likelihood_gate())  # times the gate classifier's confidence
         best = self._pf.observe(final, self.config.particles.likelihood_sigma)  # Eq. (9), (11), max weight
         confidence = float(gated(fused, conf, self._signal).max())  # the signal of loss
         estimate = states[best].clone()
@@ -237,13 +236,13 @@ class CAFTracker(Tracker):
                 clock.lap(f"score_{self.classifier_names[i]}")
         return conf
 
-    def _likelihood_gate(self) -> tuple[int | None, float]:
-        """The classifier whose confidence multiplies Eq. (8) in the likelihood, and its power (1):
-        ``fusion.gate`` always, the signal classifier while the target is lost with
-        ``fusion.gate_while_lost``, else none."""
-        if self._gate is None:
-            return (self._signal if self.config.fusion.gate_while_lost and self._recovery.lost else None), 1.0
-        return self._gate, 1.0
+    def _likelihood_gate(self) -> int | None:
+        """The classifier whose confidence multiplies Eq. (8) in the likelihood: ``fusion.gate``
+        always, the signal classifier while the target is lost with ``fusion.gate_while_lost``,
+        else none."""
+        if self._gate is not None:
+            return self._gate
+        return self._signal if self.config.fusion.gate_while_lost and self._recovery.lost else None
 
     def _look(self, view: FrameView, previous: torch.Tensor, running: list[Classifier],
               clock: _Stopwatch | None = None) -> list:
