@@ -92,7 +92,7 @@ def siamese_alone_ms() -> tuple[float, float]:
     """ms of the two networks alone on onnxruntime, one thread: the median and the best of 50."""
     import onnxruntime as ort
 
-    from caftrack.classifiers.nanotrack import nanotrack_model_paths
+    from caftrack.networks.nanotrack import nanotrack_model_paths
 
     backbone_path, head_path = nanotrack_model_paths()
     opts = ort.SessionOptions()

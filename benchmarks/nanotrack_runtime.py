@@ -4,7 +4,7 @@
 
 Times one forward pass of the backbone on a 1x3x255x255 search crop and on a 1x3x127x127 template
 crop, and of the head on (1x48x8x8, 1x48x16x16) features, with the shipped ONNX files
-(``caftrack.classifiers.nanotrack``). Inputs are a real crop of the bundled clip (CarDark-100, frame
+(``caftrack.networks.nanotrack``). Inputs are a real crop of the bundled clip (CarDark-100, frame
 2 around the first box), fixed. Each (runtime, threads) cell runs 10 warm-up passes, then
 ``--runs`` timed ones; the median and the 10th-90th percentiles are printed, in milliseconds. The
 runtimes alternate per round (one pass of each in turn), so that a load from another process on
@@ -29,7 +29,8 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
 
-from caftrack.classifiers.nanotrack import (  # noqa: E402
+from caftrack.io.frames import open_source  # noqa: E402
+from caftrack.networks.nanotrack import (  # noqa: E402
     EXEMPLAR_SIZE,
     INSTANCE_SIZE,
     NanoTrackNet,
@@ -38,7 +39,6 @@ from caftrack.classifiers.nanotrack import (  # noqa: E402
     search_scale,
     template_crop_size,
 )
-from caftrack.io.frames import open_source  # noqa: E402
 
 CLIP = Path(__file__).resolve().parents[1] / "data" / "clips" / "CarDark-100"
 

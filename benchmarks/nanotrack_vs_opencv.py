@@ -6,7 +6,7 @@ For each sequence (frames read as ``caftrack track`` reads them, first ground-tr
 with ``cv2.TrackerNano`` and with caftrack's replica on both search runtimes (``cv2.dnn`` and
 onnxruntime) side by side, and prints how many frames give the same box as OpenCV, the first frame
 that does not, and the largest difference in pixels. The numbers in
-``caftrack.classifiers.nanotrack``'s docstring come from this script.
+``caftrack.networks.nanotrack``'s docstring come from this script.
 """
 
 from __future__ import annotations
@@ -22,8 +22,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
 
 from caftrack.baselines.nanotrack import NanoTrackReplica  # noqa: E402
 from caftrack.baselines.opencv import OpenCVTracker  # noqa: E402
-from caftrack.classifiers.nanotrack import NanoTrackNet  # noqa: E402
 from caftrack.io.frames import open_source  # noqa: E402
+from caftrack.networks.nanotrack import NanoTrackNet  # noqa: E402
 
 SHARED = Path(os.environ.get("CAFTRACK_SHARED") or Path(__file__).resolve().parents[2] / "shared")
 
