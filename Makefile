@@ -55,5 +55,87 @@ demo: $(STAMP)
 bench-speed: $(STAMP)
 	$(PY) benchmarks/speed.py
 
+# ---------------------------------------------------------------------------------------------------
+# `make reports`: regenerate the reports under docs/results/ (docs/results/README.md). Their HTML,
+# plots, thumbnails, fusion plots and CSV files are not tracked by git; their Markdown is. Each report
+# is the documented `caftrack bench` run (resumed where RUNS/<folder> already holds finished jobs of
+# this caftrack version) followed by its `caftrack report`. It needs the OTB data of ../shared
+# (SHARED=...) and takes hours on 2 cores (about 800-1100 s per caf-plus main run, about an hour for
+# otb17). Older versions run as their presets (caf-plus-0.2 ... caf-plus-0.8, 0.4's as
+# caf-plus[particles.num_particles=400]), which keep their versions' boxes; the report then names the
+# tracker by that preset, and bfloat16 presets round as the CPU they run on does.
+# `make reports REPORTS=caf-plus-0.8` (or `make report-caf-plus-0.8`) regenerates one; `make -n reports` prints the commands.
+SHARED   ?= ../shared
+OTB      := $(SHARED)/data/otb
+RUNS     ?= build
+WORKERS  ?= 2
+CAFTRACK := $(VENV)/bin/caftrack
+BENCH    = $(CAFTRACK) bench --root $(OTB)/sequences --workers $(WORKERS)
+REPORT   = $(CAFTRACK) report --published $(OTB)/results
+# the 17 sequences of ../shared before the six new ones (caftrack 0.1's runs)
+SEQ17    := Car4,CarDark,CarScale,Couple,Crossing,Deer,Dog1,FaceOcc1,Football1,Freeman1,Girl,Jumping,MotorRolling,Skiing,Subway,Suv,Woman
+PLUSRUN  := opencv-nano,opencv-csrt
+FUSION4  := --fusion-seqs Car4,CarDark,Skiing,Suv
+REPORTS  ?= otb17 vehicles-seeds caf-plus-0.1 caf-plus-0.2 caf-plus caf-plus-epyc caf-plus-0.4 \
+            caf-plus-0.5 caf-plus-0.6 caf-plus-0.7 caf-plus-0.8
+
+REPORT_TARGETS := $(addprefix report-,otb17 vehicles-seeds caf-plus-0.1 caf-plus-0.2 caf-plus caf-plus-epyc \
+                   caf-plus-0.4 caf-plus-0.5 caf-plus-0.6 caf-plus-0.7 caf-plus-0.8)
+.PHONY: reports $(REPORT_TARGETS)
+
+reports: $(addprefix report-,$(REPORTS))
+
+# docs/results/otb17/README.md: caf, its ablations and eight OpenCV trackers, seed 0
+report-otb17: $(STAMP)
+	$(BENCH) --subset $(SEQ17) --out $(RUNS)/runs-otb17 \
+	  --trackers caf,caf-average,caf-gray,caf-gradient,opencv-tld,opencv-mil,opencv-boosting,opencv-kcf,opencv-csk,opencv-mosse,opencv-medianflow,opencv-csrt
+	$(REPORT) $(RUNS)/runs-otb17 --out docs/results/otb17 --fusion-seqs CarDark,Car4,CarScale,Suv
+
+# docs/results/vehicles-seeds/README.md: caf and its ablations on the four vehicles, 3 seeds
+report-vehicles-seeds: $(STAMP)
+	$(BENCH) --subset Car4,CarDark,CarScale,Suv --trackers caf,caf-average,caf-gray,caf-gradient --seeds 3 \
+	  --out $(RUNS)/runs-vehicles-seeds
+	$(CAFTRACK) report $(RUNS)/runs-vehicles-seeds --out docs/results/vehicles-seeds --no-plots
+
+# docs/caf-plus-0.1.md "Results": caftrack 0.1's caf-plus on the 17 sequences of then
+report-caf-plus-0.1: $(STAMP)
+	$(BENCH) --subset $(SEQ17) --trackers caf,caf-plus-0.1,opencv-csrt --seeds 3 --out $(RUNS)/runs-plus
+	$(REPORT) $(RUNS)/runs-plus --out docs/results/caf-plus-0.1 --fusion-seqs Car4,CarDark,CarScale,Suv
+
+# the main runs of caftrack 0.2-0.8 (docs/results/caf-plus-*/README.md): all 23 sequences, 3 seeds
+report-caf-plus-0.2: $(STAMP)
+	$(BENCH) --subset available --trackers caf-plus-0.2,$(PLUSRUN) --seeds 3 --out $(RUNS)/runs-main
+	$(REPORT) $(RUNS)/runs-main --out docs/results/caf-plus-0.2 $(FUSION4)
+
+# caf-plus 0.3 was run on a Xeon with AMX (docs/results/caf-plus/) and on the AMD EPYC VM
+# (docs/results/caf-plus-epyc/): the same command; its bfloat16 products round as the CPU does
+report-caf-plus: $(STAMP)
+	$(BENCH) --subset available --trackers caf-plus-0.3,$(PLUSRUN) --seeds 3 --out $(RUNS)/runs-main3
+	$(REPORT) $(RUNS)/runs-main3 --out docs/results/caf-plus $(FUSION4)
+
+report-caf-plus-epyc: $(STAMP)
+	$(BENCH) --subset available --trackers caf-plus-0.3,$(PLUSRUN) --seeds 3 --out $(RUNS)/runs-main4
+	$(REPORT) $(RUNS)/runs-main4 --out docs/results/caf-plus-epyc $(FUSION4)
+
+report-caf-plus-0.4: $(STAMP)
+	$(BENCH) --subset available --trackers 'caf-plus[particles.num_particles=400],$(PLUSRUN)' --seeds 3 --out $(RUNS)/runs-main5
+	$(REPORT) $(RUNS)/runs-main5 --out docs/results/caf-plus-0.4 $(FUSION4)
+
+report-caf-plus-0.5: $(STAMP)
+	$(BENCH) --subset available --trackers caf-plus-0.5,$(PLUSRUN) --seeds 3 --out $(RUNS)/runs-main6
+	$(REPORT) $(RUNS)/runs-main6 --out docs/results/caf-plus-0.5 $(FUSION4)
+
+report-caf-plus-0.6: $(STAMP)
+	$(BENCH) --subset available --trackers caf-plus-0.6,$(PLUSRUN) --seeds 3 --out $(RUNS)/runs-main7
+	$(REPORT) $(RUNS)/runs-main7 --out docs/results/caf-plus-0.6 $(FUSION4)
+
+report-caf-plus-0.7: $(STAMP)
+	$(BENCH) --subset available --trackers caf-plus-0.7,$(PLUSRUN) --seeds 3 --out $(RUNS)/runs-main8
+	$(REPORT) $(RUNS)/runs-main8 --out docs/results/caf-plus-0.7 $(FUSION4)
+
+report-caf-plus-0.8: $(STAMP)
+	$(BENCH) --subset available --trackers caf-plus-0.8,$(PLUSRUN) --seeds 3 --out $(RUNS)/runs-main10
+	$(REPORT) $(RUNS)/runs-main10 --out docs/results/caf-plus-0.8 $(FUSION4)
+
 clean:
 	rm -rf $(VENV) demo-out build dist src/*.egg-info
