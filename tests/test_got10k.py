@@ -113,16 +113,17 @@ def test_dataset_object_over_caftrack_sequences(tmp_path):
 
 
 @pytest.mark.slow
-def test_the_readme_snippet_runs_and_prints_no_missing_sequence_warnings(shared_dir, tmp_path):
-    """Issue 16 case 8: the README's got10k snippet, run as written (the data path pointed at the
-    shared folder), tracks both sequences and reports without got10k's ~96 'sequence X not exists'
-    lines (which its own OTB reader prints for every OTB-2015 sequence it does not find)."""
+def test_the_docs_got10k_snippet_runs_and_prints_no_missing_sequence_warnings(shared_dir, tmp_path):
+    """Issue 16 case 8: the got10k snippet of docs/toolkits.md (the README's until issue 30), run as
+    written (the data path pointed at the shared folder), tracks both sequences and reports without
+    got10k's ~96 'sequence X not exists' lines (which its own OTB reader prints for every OTB-2015
+    sequence it does not find)."""
     import re
     import subprocess
     import sys
 
-    readme = (ROOT / "README.md").read_text()
-    block = re.search(r"### got10k toolkit\n\n```python\n(.*?)```", readme, re.S).group(1)
+    page = (ROOT / "docs" / "toolkits.md").read_text()
+    block = re.search(r"## got10k toolkit\n\n```python\n(.*?)```", page, re.S).group(1)
     code = block.replace('"../shared/', f'"{shared_dir}/')
     assert code != block  # it reads the shared data
     proc = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, timeout=600)
