@@ -31,7 +31,7 @@ from ..foundation.errors import AnnotationError, CaftrackError, DatasetError
 from ..io import otb
 from ..io.otb import ATTRIBUTES
 from ..io.results import read_boxes
-from .datasets import Sequence
+from .datasets.sequence import Sequence
 from .formats import check_format, file_name, find_results_file
 
 
@@ -114,8 +114,10 @@ class Curves:
         return self.auc if Metric.of(metric) is Metric.AUC else self.precision20
 
 
-def _repair(results: np.ndarray, gt: np.ndarray) -> np.ndarray:
-    """Toolkit rule 1: carry the previous box over bad rows, then set frame 1 to the ground truth."""
+def repair_results(results: np.ndarray, gt: np.ndarray) -> np.ndarray:
+    """Toolkit rule 1: carry the previous box over bad rows, then set frame 1 to the ground truth
+    (``calcSeqErrRobust.m``; the LaSOT toolkit's ``calc_seq_err_robust.m`` is the same). A row whose
+    ground truth has a NaN is not repaired (the toolkit's ``& ~isnan(r_anno)``)."""
     res = results.copy()
     bad = np.isnan(res).any(axis=1) | (res[:, 2] <= 0) | (res[:, 3] <= 0)
     bad &= ~np.isnan(gt).any(axis=1)
@@ -124,6 +126,10 @@ def _repair(results: np.ndarray, gt: np.ndarray) -> np.ndarray:
             res[i] = res[i - 1]
     res[0] = gt[0]
     return res
+
+
+#: the name tests and scripts used before it was public
+_repair = repair_results
 
 
 def score_sequence(name: str, results, ground_truth) -> SequenceScore:
@@ -141,7 +147,7 @@ def score_sequence(name: str, results, ground_truth) -> SequenceScore:
         raise AnnotationError(
             f"sequence {name}: results have {len(res)} boxes, ground truth has {len(gt)}"
         )
-    res = _repair(res, gt)
+    res = repair_results(res, gt)
     valid = valid_ground_truth(gt)
     with np.errstate(invalid="ignore"):
         errors = np.sqrt(((centers(res) - centers(gt)) ** 2).sum(axis=1))
