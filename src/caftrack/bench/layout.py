@@ -13,6 +13,8 @@ Layout::
     RUNS/<tracker>/<Seq>.times.txt       seconds per frame (init for frame 1, update after), one a line
     RUNS/<tracker>/<Seq>.frames.csv      CAF variants: per-frame log (box, confidence, fusion
                                          weights, updated, seconds; caftrack.io.track_log)
+    RUNS/<tracker>/<Seq>.present.txt     trackers that say whether the target is there: 1 / 0 per frame
+    RUNS/<tracker>/<Seq>.confidence.txt  ... and their score per frame (NaN where none), caftrack.io.results
     RUNS/<tracker>/<Seq>.job.json        the job's record: fingerprint and the files' SHA-256
     RUNS/<tracker>/<Seq>.error.txt       the traceback of a failed job (removed when it succeeds)
     RUNS/<tracker>/.<Seq>.txt.partial    local executors: the boxes of a running job, flushed per
@@ -60,6 +62,10 @@ MANIFEST = "manifest.json"
 ERRORS_LOG = "errors.log"
 STALE = "stale"
 RECORD_SUFFIX = ".job.json"
+PRESENT_SUFFIX = ".present.txt"
+CONFIDENCE_SUFFIX = ".confidence.txt"
+#: the ``.txt`` files of a tracker folder that are not ``<Seq>.txt`` results
+SIDE_FILES = (".times.txt", ".error.txt", PRESENT_SUFFIX, CONFIDENCE_SUFFIX)
 #: what ``manifest.json`` says about the layout
 LAYOUT = ("RUNS/<tracker>/<Seq>.txt (seed 0), RUNS/<tracker>/seed-<k>/<Seq>.txt (seed k), <tracker> being "
           "the tracker's folder in 'folders'; "
@@ -153,6 +159,14 @@ class JobFiles:
         return self.folder / f"{self.seq}.frames.csv"
 
     @property
+    def present(self) -> Path:
+        return self.folder / f"{self.seq}{PRESENT_SUFFIX}"
+
+    @property
+    def confidence(self) -> Path:
+        return self.folder / f"{self.seq}{CONFIDENCE_SUFFIX}"
+
+    @property
     def record(self) -> Path:
         return self.folder / f"{self.seq}{RECORD_SUFFIX}"
 
@@ -166,8 +180,9 @@ class JobFiles:
         return self.folder / STALE
 
     def outputs(self) -> list[Path]:
-        """The files a finished job leaves: results, times, per-frame log, record."""
-        return [self.results, self.times, self.log, self.record]
+        """The files a finished job leaves: results, times, per-frame log, present flags and
+        confidences, record."""
+        return [self.results, self.times, self.log, self.present, self.confidence, self.record]
 
     def set_aside(self) -> None:
         """Move the files of a job about to be rerun into ``stale/``, so that until the rerun
@@ -199,7 +214,7 @@ def is_results_file(path: Path) -> bool:
     """Whether ``path`` (a ``*.txt`` in a tracker folder) is a ``<Seq>.txt`` results file, not
     times, an error or a hidden partial / temporary file."""
     name = path.name
-    return name.endswith(".txt") and not name.startswith(".") and not name.endswith((".times.txt", ".error.txt"))
+    return name.endswith(".txt") and not name.startswith(".") and not name.endswith(SIDE_FILES)
 
 
 def list_seeds(runs: str | os.PathLike, tracker: str) -> list[int]:

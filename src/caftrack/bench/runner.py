@@ -59,6 +59,7 @@ from typing import Any, Generator, Mapping
 
 from ..foundation.atomic import atomic_write_text
 from ..foundation.errors import CaftrackError, DatasetError, OutputError
+from ..foundation.interface import Tracker, TrackResult
 from ..foundation.seeds import SEED_MAX
 from .datasets import Sequence
 from .job_record import (
@@ -134,8 +135,10 @@ class Job:
 class JobResult:
     """What a job sends back to the client (:func:`run_job`; :func:`store_result` writes it).
 
-    ``ok`` jobs carry the texts of ``<Seq>.txt`` (``boxes``), ``<Seq>.times.txt`` (``times``)
-    and, for CAF, ``<Seq>.frames.csv`` (``log``), the number of ``frames``, the tracker
+    ``ok`` jobs carry the texts of ``<Seq>.txt`` (``boxes``), ``<Seq>.times.txt`` (``times``),
+    for CAF ``<Seq>.frames.csv`` (``log``) and, for a tracker that says whether the target is
+    there (``TrackResult.present`` not ``None``), ``<Seq>.present.txt`` and ``<Seq>.confidence.txt``;
+    the number of ``frames``, the tracker
     ``seconds`` in all and torch's thread count; failed ones their ``traceback``.
     """
 
@@ -148,6 +151,8 @@ class JobResult:
     times: str | None = None
     log: str | None = None
     threads: int | None = None
+    present: str | None = None
+    confidence: str | None = None
     #: the settings the tracker resolved on the machine that ran the job (``settings_in_force``)
     settings: dict[str, str] | None = None
 
@@ -155,6 +160,48 @@ class JobResult:
     def failure(cls, job: Job, tb: str) -> "JobResult":
         """The result of a job that raised (or whose worker was lost) with traceback ``tb``."""
         return cls(job.key, ok=False, traceback=tb)
+
+
+class PresentRecorder(Tracker):
+    """A tracker seen through :func:`caftrack.io.run_loop.run_tracker` unchanged, remembering each
+    frame's ``TrackResult.present`` (the loop's rows do not carry it), so that a job can write
+    ``<Seq>.present.txt``. Every other attribute is the tracker's own."""
+
+    def __init__(self, tracker: Tracker) -> None:
+        self.__dict__["_tracker"] = tracker
+        self.__dict__["answers"] = []
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self.__dict__["_tracker"], name)
+
+    @property  # type: ignore[override]
+    def name(self) -> str:
+        return self._tracker.name
+
+    @property  # type: ignore[override]
+    def classifier_names(self) -> tuple[str, ...]:
+        return tuple(self._tracker.classifier_names)
+
+    def init(self, frame, box) -> None:
+        self.answers.clear()
+        self._tracker.init(frame, box)
+        self.answers.append(True)  # the given box: the target is there
+
+    def update(self, frame) -> TrackResult:
+        res = self._tracker.update(frame)
+        self.answers.append(res.present)
+        return res
+
+    def side_files(self, confidence: list[float]) -> dict[str, str]:
+        """``{"present": text, "confidence": text}`` when the tracker answered ``present`` on some
+        frame after the first (a frame it left ``None`` counts as present: its box is its answer),
+        else ``{}``."""
+        from ..io.results import format_values
+
+        if all(a is None for a in self.answers[1:]):
+            return {}
+        present = [a is not False for a in self.answers]
+        return {"present": format_values(present), "confidence": format_values(confidence)}
 
 
 def fingerprint_of(tracker: str, sequence: Sequence, seed: int, _cache: dict | None = None) -> dict:
@@ -197,7 +244,7 @@ def run_job(job: Job) -> JobResult:
         import cv2
 
         cv2.setNumThreads(1)
-        tracker = make_tracker(job.tracker, seed=job.seed, threads=job.threads)
+        tracker = PresentRecorder(make_tracker(job.tracker, seed=job.seed, threads=job.threads))
         run = run_tracker(tracker, seq, results_path=job.files.results if job.stream else None,
                           progress=False, keep_partial=True)
         if run.error is not None:
@@ -213,6 +260,7 @@ def run_job(job: Job) -> JobResult:
                  if (job.wants_log() or run.has_fusion_weights) else None),
             threads=_torch_threads(),
             settings=run.settings or None,
+            **tracker.side_files([r.confidence for r in run.rows]),
         )
     except Exception:  # noqa: BLE001 - recorded, the run goes on
         return JobResult.failure(job, traceback.format_exc())
@@ -238,6 +286,9 @@ def _store(job: Job, result: JobResult) -> None:
     texts = {files.times: result.times}
     if result.log is not None:
         texts[files.log] = result.log
+    if result.present is not None and result.confidence is not None:
+        texts[files.present] = result.present
+        texts[files.confidence] = result.confidence
     texts[files.results] = result.boxes  # LAST: its presence (with a valid record) means done
     digests = {path.name: text_sha256(text) for path, text in texts.items()}
     paths = list(texts)

@@ -98,3 +98,86 @@ def format_boxes(boxes, name: str | os.PathLike = "boxes") -> str:
     if arr.ndim != 2 or arr.shape[1] != 4:
         raise AnnotationError(f"{name}: boxes must be an (n, 4) array, got shape {arr.shape}")
     return "".join(format_box_line(row) + "\n" for row in arr)
+
+
+# ----------------------------------------------------------------------------- per-frame side files
+#
+# A tracker's per-frame "present" answer and confidence go beside the OTB box file, one value a line
+# in frame order, so that the box file stays what every OTB toolkit reads (VOT's toolkit keeps its
+# per-frame values the same way: ``<seq>_001_confidence.value`` beside ``<seq>_001.txt``):
+#
+#     <Seq>.present.txt      1 where the tracker says the target is in the frame, 0 where it says not
+#     <Seq>.confidence.txt   the tracker's score for its box, NaN where it gives none
+
+
+def format_values(values, name: str = "values") -> str:
+    """One number a line: ``nan`` as ``NaN``, booleans as ``1`` / ``0``, other numbers up to 6
+    significant decimals (:class:`AnnotationError` for an infinite value)."""
+    out = []
+    for v in values:
+        if isinstance(v, (bool, np.bool_)):
+            out.append("1" if v else "0")
+            continue
+        f = float(v)
+        if math.isinf(f):
+            raise AnnotationError(f"{name}: cannot write infinite value {f}")
+        out.append("NaN" if math.isnan(f) else f"{f:.6g}")
+    return "".join(s + "\n" for s in out)
+
+
+def write_present(path: str | os.PathLike, present) -> None:
+    """Write per-frame present flags (``True`` -> ``1``, ``False`` -> ``0``) atomically."""
+    atomic_write_text(Path(path), format_values([bool(p) for p in present], str(path)), mkdir=True)
+
+
+def write_confidence(path: str | os.PathLike, confidence) -> None:
+    """Write per-frame confidences (NaN kept as ``NaN``) atomically."""
+    atomic_write_text(Path(path), format_values(confidence, str(path)), mkdir=True)
+
+
+def _read_values(path: Path, what: str) -> list[str]:
+    try:
+        text = path.read_text(encoding="utf-8-sig")
+    except FileNotFoundError:
+        raise AnnotationError(f"{path}: {what} file not found") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise AnnotationError(f"{path}: cannot read {what} file ({exc.__class__.__name__})") from None
+    lines = text.splitlines()
+    while lines and not lines[-1].strip():
+        lines.pop()
+    for lineno, line in enumerate(lines, start=1):
+        if not line.strip():
+            raise AnnotationError(f"{path}: line {lineno}: empty line before the last value")
+    return [line.strip() for line in lines]
+
+
+def read_present(path: str | os.PathLike, n_frames: int | None = None) -> np.ndarray:
+    """Per-frame present flags (``1`` / ``0`` a line) as a bool array; any other value, or a count
+    other than ``n_frames`` (when given), raises :class:`AnnotationError` naming the file and line."""
+    path = Path(path)
+    vals = _read_values(path, "present")
+    for lineno, v in enumerate(vals, start=1):
+        if v not in ("0", "1"):
+            raise AnnotationError(f"{path}: line {lineno}: a present flag is 0 or 1, got {v!r}")
+    if n_frames is not None and len(vals) != n_frames:
+        raise AnnotationError(f"{path}: {len(vals)} present flags for {n_frames} frames")
+    return np.array([v == "1" for v in vals], dtype=bool)
+
+
+def read_confidence(path: str | os.PathLike, n_frames: int | None = None) -> np.ndarray:
+    """Per-frame confidences (a number or ``NaN`` a line) as a float array; a line that is not a
+    number, an infinite value, or a count other than ``n_frames`` raises :class:`AnnotationError`."""
+    path = Path(path)
+    vals = _read_values(path, "confidence")
+    out = []
+    for lineno, v in enumerate(vals, start=1):
+        try:
+            f = float(v)
+        except ValueError:
+            raise AnnotationError(f"{path}: line {lineno}: not a number: {v!r}") from None
+        if math.isinf(f):
+            raise AnnotationError(f"{path}: line {lineno}: infinite value: {v!r}")
+        out.append(f)
+    if n_frames is not None and len(out) != n_frames:
+        raise AnnotationError(f"{path}: {len(out)} confidences for {n_frames} frames")
+    return np.array(out, dtype=float)
