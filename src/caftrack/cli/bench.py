@@ -1,7 +1,9 @@
-"""``caftrack bench``: run trackers over OTB sequences (one-pass evaluation), resumable.
+"""``caftrack bench``: run trackers over a dataset's sequences (one-pass evaluation), resumable.
 
-Produces the raw results behind the paper's Tables 1-2 / Figs. 4-5; score and lay them out
-with ``caftrack report RUNS``. Run folder layout: :mod:`caftrack.bench.layout`; jobs, executors
+Datasets: OTB (the raw results behind the paper's Tables 1-2 / Figs. 4-5; score and lay them out
+with ``caftrack report RUNS``), OTB-style folders of any name, UAV123, LaSOT, GOT-10k and VOT
+(:mod:`caftrack.bench.datasets`, ``--dataset``, detected from the layout by default); after the
+run, each benchmark's own measures are printed (:mod:`caftrack.bench.benchmark_scores`). Run folder layout: :mod:`caftrack.bench.layout`; jobs, executors
 and the Dask/SLURM recipe: :mod:`caftrack.bench.runner`.
 """
 
@@ -17,7 +19,11 @@ from ..registry import RECOMMENDED
 
 @click.command("bench")
 @click.option("--root", required=True, type=click.Path(path_type=Path),
-              help="OTB sequences folder (<Seq>/img, groundtruth_rect.txt).")
+              help="Sequences folder: OTB (<Seq>/img, groundtruth_rect.txt) or a UAV123, LaSOT, GOT-10k or VOT "
+                   "dataset folder (see --dataset).")
+@click.option("--dataset", default="auto", show_default=True,
+              type=click.Choice(["auto", "otb", "folders", "uav123", "lasot", "got10k", "vot"]),
+              help="Layout of --root (auto: detected). Each is scored by its benchmark's measure after the run.")
 @click.option("--subset", default="available", show_default=True,
               help="available (every OTB-style folder under --root, any name: img/ and a ground truth), "
                    "otb2013, otb100, or a comma list of sequence names.")
@@ -34,9 +40,10 @@ from ..registry import RECOMMENDED
 @click.option("--annotations", default=None, type=click.Path(path_type=Path),
               help="Toolkit annotations folder for sequences without ground truth.")
 @click.option("--no-progress", is_flag=True, help="No progress bar.")
-def bench(root, subset, trackers, runs, seeds, workers, executor, scheduler, attributes, annotations, no_progress):
+def bench(root, dataset, subset, trackers, runs, seeds, workers, executor, scheduler, attributes, annotations,
+          no_progress):
     """Run TRACKERS on the SUBSET of ROOT into OUT; rerunning resumes (finished jobs are skipped)."""
-    from ..bench.datasets import load_otb
+    from ..bench.datasets import available_sequences, detect_dataset, load_dataset, load_otb
     from ..bench.runner import run_benchmark
     from ..io.otb import available_targets, canonical_target, count_images, otb2013_frames, resolve_attributes
     from ..registry import check_names, split_top_level
@@ -49,6 +56,12 @@ def bench(root, subset, trackers, runs, seeds, workers, executor, scheduler, att
         raise CaftrackError("--scheduler needs --executor dask")
     if annotations is not None and not Path(annotations).is_dir():
         raise DatasetError(f"--annotations {annotations} is not a folder")
+    if dataset == "auto":
+        dataset = detect_dataset(root)
+    if dataset not in ("otb", "folders"):
+        _bench_dataset(root, dataset, subset, names, runs, seeds, workers, executor, scheduler, no_progress,
+                       available_sequences, load_dataset)
+        return
     attrs = resolve_attributes(attributes)
     if subset.strip() == "available":
         found, skipped = available_targets(root)
@@ -67,6 +80,7 @@ def bench(root, subset, trackers, runs, seeds, workers, executor, scheduler, att
                        f"{len(seq) + unannotated} images: only the first {len(seq)} frames are benchmarked", err=True)
     meta = {
         "root": str(Path(root).resolve()),
+        "dataset": dataset,
         "subset": subset,
         "attributes_source": str(attributes),
         "annotations": str(Path(annotations).resolve()) if annotations else None,
@@ -83,6 +97,43 @@ def bench(root, subset, trackers, runs, seeds, workers, executor, scheduler, att
         # a CaftrackError: the CLI prints this one line and exits with status 2
         raise CaftrackError(f"{len(summary.failed)} of {summary.total} jobs failed; "
                             f"tracebacks in {Path(runs) / 'errors.log'}")
+
+
+def _bench_dataset(root, dataset, subset, names, runs, seeds, workers, executor, scheduler, no_progress,
+                   available_sequences, load_dataset) -> None:
+    """``bench`` on a UAV123, LaSOT, GOT-10k or VOT folder: its reader's sequences, the run, its measures."""
+    from ..bench.benchmark_scores import format_scores, score_run
+    from ..bench.runner import run_benchmark
+
+    key = subset.strip()
+    if key in ("otb2013", "otb100"):
+        raise CaftrackError(f"--subset {key} names OTB targets; {root} is a {dataset} folder: give available or "
+                            "sequence names")
+    found, skipped = available_sequences(root, dataset)
+    if skipped:
+        click.echo(f"{dataset}: {len(found)} sequence(s); skipped {len(skipped)}: "
+                   + "; ".join(f"{d} ({why})" for d, why in list(skipped.items())[:10]), err=True)
+    if key == "available":
+        chosen = None
+    else:
+        entries = [e.strip() for e in key.split(",") if e.strip()]
+        chosen = _once("--subset", entries, entries)
+        unknown = [n for n in chosen if n not in found]
+        if unknown:
+            raise DatasetError(f"--subset: no {dataset} sequence {unknown[0]} under {root}")
+    sequences = load_dataset(root, dataset, chosen)
+    meta = {"root": str(Path(root).resolve()), "dataset": dataset, "subset": subset,
+            "attributes_source": None, "annotations": None}
+    summary = run_benchmark(sequences, names, runs, seeds=seeds, workers=workers, executor=executor,
+                            scheduler=scheduler, progress=not no_progress, meta=meta)
+    rerun = summary.rerun_line()
+    if rerun:
+        click.echo(rerun, err=True)
+    click.echo(summary.line())
+    if summary.failed:
+        raise CaftrackError(f"{len(summary.failed)} of {summary.total} jobs failed; "
+                            f"tracebacks in {Path(runs) / 'errors.log'}")
+    click.echo(format_scores(dataset, score_run(runs, names, sequences)))
 
 
 def _once(option: str, given: list[str], canonical: list[str]) -> list[str]:
