@@ -9,6 +9,13 @@ import math
 
 import numpy as np
 import pytest
+
+from caftrack.bench.datasets import available_sequences, detect_dataset, load_dataset
+from caftrack.bench.measures.uav123 import score_uav123_sequence
+from caftrack.bench.scoring import score_sequence
+from caftrack.cli import main
+from caftrack.foundation.errors import AnnotationError, DatasetError
+from caftrack.io.results import read_boxes, read_confidence, read_present, write_confidence, write_present
 from layout_fixtures import (
     BOXES,
     N,
@@ -19,13 +26,6 @@ from layout_fixtures import (
     make_uav123,
     make_vot,
 )
-
-from caftrack.bench.datasets import available_sequences, detect_dataset, load_dataset
-from caftrack.bench.measures.uav123 import score_uav123_sequence
-from caftrack.bench.scoring import score_sequence
-from caftrack.cli import main
-from caftrack.foundation.errors import AnnotationError, DatasetError
-from caftrack.io.results import read_boxes, read_confidence, read_present, write_confidence, write_present
 
 TRACKER = "opencv-mosse"
 

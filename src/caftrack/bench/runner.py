@@ -174,12 +174,12 @@ class PresentRecorder(Tracker):
     def __getattr__(self, name: str) -> Any:
         return getattr(self.__dict__["_tracker"], name)
 
-    @property  # type: ignore[override]
-    def name(self) -> str:
+    @property
+    def name(self) -> str:  # type: ignore[override]
         return self._tracker.name
 
-    @property  # type: ignore[override]
-    def classifier_names(self) -> tuple[str, ...]:
+    @property
+    def classifier_names(self) -> tuple[str, ...]:  # type: ignore[override]
         return tuple(self._tracker.classifier_names)
 
     def init(self, frame, box) -> None:

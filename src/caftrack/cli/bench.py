@@ -3,7 +3,8 @@
 Datasets: OTB (the raw results behind the paper's Tables 1-2 / Figs. 4-5; score and lay them out
 with ``caftrack report RUNS``), OTB-style folders of any name, UAV123, LaSOT, GOT-10k and VOT
 (:mod:`caftrack.bench.datasets`, ``--dataset``, detected from the layout by default); after the
-run, each benchmark's own measures are printed (:mod:`caftrack.bench.benchmark_scores`). Run folder layout: :mod:`caftrack.bench.layout`; jobs, executors
+run, each benchmark's own measures are printed (:mod:`caftrack.bench.benchmark_scores`).
+Run folder layout: :mod:`caftrack.bench.layout`; jobs, executors
 and the Dask/SLURM recipe: :mod:`caftrack.bench.runner`.
 """
 

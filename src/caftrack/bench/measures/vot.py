@@ -6,9 +6,9 @@ What is computed, and what is not:
 * **unsupervised average overlap** (the ``unsupervised`` experiment, analysis ``average_accuracy``
   with ``burnin: 1``): per sequence, the mean overlap over the frames after the first
   (``gather_overlaps``: the initialisation frame is masked, and so is a frame whose ground truth is
-  empty: a ``NaN`` or ``0`` line reads as ``Special(0)``, "unknown", which ``ignore_unknown`` drops), then the mean over sequences
-  weighted by their lengths (``AverageAccuracy(weighted=True)``). This is exactly the experiment a
-  one-pass run is;
+  empty: a ``NaN`` or ``0`` line reads as ``Special(0)``, "unknown", which ``ignore_unknown``
+  drops), then the mean over sequences weighted by their lengths
+  (``AverageAccuracy(weighted=True)``). This is exactly the experiment a one-pass run is;
 * **accuracy, robustness and EAO of the first-frame anchor**: the ``baseline`` experiment's
   analyses (``multistart_average_ar``, ``multistart_eao_curve``, ``multistart_eao_score``) with the
   run from frame 1 as the sequence's only anchor. A failure is the first frame of ``grace = 10``
@@ -68,7 +68,7 @@ def region_overlap(box, polygon, bounds: tuple[float, float] | None = None) -> f
     x, y, w, h = (float(v) for v in box)
     p = np.array([[x, y], [x + w, y], [x + w, y + h], [x, y + h]], np.float32)
     g = np.asarray(polygon, np.float32).reshape(-1, 2)
-    g = cv2.convexHull(g).reshape(-1, 2)  # corner order as the file gives it, either winding
+    g = cv2.convexHull(g).reshape(-1, 2).astype(np.float32)  # corner order as the file gives it, either winding
     if bounds is not None:
         image = np.array([[0, 0], [bounds[0], 0], [bounds[0], bounds[1]], [0, bounds[1]]], np.float32)
         p, g = _clip(p, image), _clip(g, image)
