@@ -173,6 +173,8 @@ def test_bench_runs_each_layout_end_to_end(tmp_path, capsys, dataset):
     if dataset in HEADERS:
         assert f"{dataset} measures:" in out and HEADERS[dataset] in out
         assert "LT F" in out  # every fixture marks absent frames
+        assert main(["report", str(runs), "--out", str(tmp_path / "rep"), "--no-plots"]) != 0
+        assert f"this run is on a {dataset} folder" in capsys.readouterr().err
 
 
 def test_bench_subset_available_scores_a_uav123_folder_by_uav123s_rule(tmp_path, capsys):

@@ -322,7 +322,13 @@ def check_root(runs: Path, meta: Mapping[str, Any]) -> None:
 def data_folders(manifest: Mapping[str, Any], root: str | os.PathLike | None = None,
                  annotations: str | os.PathLike | None = None) -> tuple[Path | None, Path | None]:
     """The sequences root and annotations folder a run's ground truth comes from: the ones
-    given, else the ones in its manifest (``None`` where neither says)."""
+    given, else the ones in its manifest (``None`` where neither says). A run on a UAV123, LaSOT,
+    GOT-10k or VOT folder (``manifest["dataset"]``) is refused: its ground truth is not OTB's, and
+    ``bench`` printed its measures (:mod:`caftrack.bench.benchmark_scores`)."""
+    dataset = manifest.get("dataset")
+    if dataset not in (None, "otb", "folders"):
+        raise DatasetError(f"this run is on a {dataset} folder: the OTB report does not read its ground truth; "
+                           "caftrack bench prints its measures (rerun it: finished jobs are skipped)")
     r = root or manifest.get("root")
     a = annotations or manifest.get("annotations")
     return (Path(r) if r else None), (Path(a) if a else None)
