@@ -142,3 +142,15 @@ def test_plus_keeps_a_fast_blurred_target_that_caf_loses(shared_dir):
     caf_boxes = _boxes(CAFTracker(particles__num_particles=300, threads=1), frames, seq.init_box)
     caf = iou_many(caf_boxes, seq.ground_truth).mean()
     assert plus > 0.5 and plus > caf + 0.3, (plus, caf)
+
+
+def test_the_cli_listing_and_the_docs_name_every_preset(capsys):
+    from caftrack.cli import main
+
+    assert main(["trackers"]) == 0
+    lines = {ln.split()[0]: ln for ln in capsys.readouterr().out.splitlines()}
+    docs = "".join((ROOT / f).read_text() for f in ("README.md", "docs/caf-plus.md", "docs/changelog.md"))
+    for name, p in PRESETS.items():
+        assert p.description in lines[name] and p.version in lines[name]
+        assert f"`{name}`" in docs, f"no doc names preset {name}"
+    assert "opencv-csrt" in lines and "(recommended)" in lines["caf-plus"]

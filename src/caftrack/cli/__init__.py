@@ -1,4 +1,5 @@
-"""The ``caftrack`` command line: ``track``, ``train``, ``score``, ``bench``, ``report``, ``export``, ``vot``.
+"""The ``caftrack`` command line: ``track``, ``train``, ``score``, ``bench``, ``report``, ``export``, ``vot``,
+``trackers``.
 
 Each sub-command lives in its own module and is imported only when it runs, so that
 ``caftrack --help`` is fast. Errors that come from bad input (:class:`CaftrackError`) are
@@ -24,6 +25,7 @@ COMMANDS = {
     "report": ("caftrack.cli.report", "report"),
     "vot": ("caftrack.cli.vot", "vot"),
     "export": ("caftrack.cli.export", "export"),
+    "trackers": ("caftrack.cli.trackers", "trackers"),
 }
 
 

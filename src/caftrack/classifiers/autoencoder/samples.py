@@ -80,8 +80,3 @@ class SamplePool:
     def positives(self) -> torch.Tensor:
         recent = torch.stack([self.first, *self.recent])
         return recent if self.long_term is None else torch.cat([self.long_term, recent])
-
-
-def negative_patches(gray: torch.Tensor, state: torch.Tensor, count: int, generator: torch.Generator,
-                     spread: float, min_shift: float, patch: int = 32, scale_std: float = 0.0) -> torch.Tensor:
-    return warp_patches(gray, negative_states(state, count, generator, spread, min_shift, scale_std, patch), patch)
