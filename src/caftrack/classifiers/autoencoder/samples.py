@@ -17,8 +17,6 @@ from collections import deque
 
 import torch
 
-from ...patches.warping import warp_patches
-
 
 def class_weights(labels: torch.Tensor, balanced: bool = True) -> torch.Tensor:
     """Each sample's weight in the fine-tuning's loss (gap, docs/deviations.md): with ``balanced``
