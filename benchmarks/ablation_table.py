@@ -8,8 +8,10 @@ For every tracker found (or named) in the run folders: OPE success AUC and preci
 the mean over the sequences for each seed, then the mean and the sample std over the seeds, on
 all sequences and on the splits of docs/splits.md: the tuning split (13), the validation split
 (10), and the validation split's two parts, the four vehicle sequences (Car4, CarDark, CarScale,
-Suv) and the six new ones. Sequences outside both splits count in "all" only. Markdown on
-stdout. ``--labels`` maps a tracker name to a label (``name<TAB>label`` lines).
+Suv) and the six new ones. Sequences outside both splits count in "all" only. Then, per set, the
+robustness (:mod:`caftrack.bench.robustness`): how many targets each tracker ends below 0.40 AUC
+(mean over its seeds), its worst three, and which of its failures another tracker of the table
+holds at 0.55 or more. Markdown on stdout. ``--labels`` maps a tracker name to a label (``name<TAB>label`` lines).
 
 Every tracker is scored on the same sequences: those of the run folders that each of them has
 results for with every seed (ground truth from ``--root``). When some are missing (a run on a
@@ -32,6 +34,7 @@ sys.path.insert(0, str(ROOT / "src"))
 from caftrack.bench.datasets import load_otb_sequence  # noqa: E402
 from caftrack.bench.formats import find_results_file  # noqa: E402
 from caftrack.bench.layout import job_dir, list_seeds, result_names, run_trackers  # noqa: E402
+from caftrack.bench.robustness import robustness  # noqa: E402
 from caftrack.bench.scoring import score_folder  # noqa: E402
 from caftrack.foundation.errors import CaftrackError, DatasetError  # noqa: E402
 from caftrack.registry import check_names, split_top_level  # noqa: E402
@@ -146,11 +149,24 @@ def table(args: argparse.Namespace) -> None:
         return
     print("| tracker | seeds | " + " | ".join(f"{g} {len(ns)}: AUC | P@20" for g, ns in groups.items()) + " |")
     print("| --- | --- |" + " --- | --- |" * len(groups))
+    mean_auc = {}
     for t in names:
         per = seed_scores(found[t], t, gt)
         means = [seed_means(per, ns) for ns in groups.values()]
         print(f"| {labels.get(t, f'`{t}`')} | {len(means[0])} | "
               + " | ".join(f"{cell(m, 0)} | {cell(m, 1)}" for m in means) + " |")
+        mean_auc[t] = {n: float(np.mean([p.sequences[n].auc for p in per])) for n in all_names}
+    print()
+    print("| tracker | " + " | ".join(f"{g} {len(ns)}: robustness" for g, ns in groups.items()) + " |")
+    print("| --- |" + " --- |" * len(groups))
+    for t in names:
+        others = [mean_auc[o] for o in names if o != t]
+        cells = []
+        for ns in groups.values():
+            r = robustness(mean_auc[t], others, names=ns)
+            held = f"; held by another: {', '.join(r.held_by_others)}" if r.held_by_others else ""
+            cells.append(r.cell() + held)
+        print(f"| {labels.get(t, f'`{t}`')} | " + " | ".join(cells) + " |")
 
 
 if __name__ == "__main__":

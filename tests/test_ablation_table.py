@@ -40,6 +40,10 @@ def test_a_run_without_some_sequences_scores_what_is_there_and_says_what_is_miss
     lines = proc.stdout.splitlines()
     assert lines[0].startswith("| tracker | seeds | all 2: AUC |") and "vehicles 0" in lines[0]
     assert lines[2].startswith("| `opencv-kcf` | 1 | ") and lines[2].endswith("| - | - | - | - |")  # no vehicle, new
+    # robustness beside the means: per set, the targets below 0.40 and the worst three (of 2 here)
+    assert lines[4].startswith("| tracker | all 2: robustness |")
+    kcf = lines[6].split(" | ")
+    assert kcf[0] == "| `opencv-kcf`" and " of 2 below 0.40; worst: Syn" in kcf[1] and "0 of 0 below" in kcf[4]
 
     both = table(runs / "r1", runs / "r2", "--root", runs / "data", "--per-sequence")
     assert both.returncode == 0, both.stderr

@@ -53,6 +53,7 @@ from .layout import (
     run_versions,
     tracker_folder,
 )
+from .robustness import robustness
 from .scoring import Metric, TrackerScore, score_folder
 
 ROWS = ("Overall",) + ATTRIBUTES
@@ -310,6 +311,22 @@ def per_sequence_rows(report: Report) -> list[list[str]]:
     return rows
 
 
+#: the columns of the robustness table after the tracker's name (issue 28: robustness beside the means)
+ROBUSTNESS_HEADER = ("below 0.40 AUC", "which (worst first)", "worst three", "failed, held by another column (>= 0.55)")
+
+
+def robustness_rows(columns: Seq, sequences: Seq[str]) -> list[list[str]]:
+    """One row per column: how many of ``sequences`` it ends below 0.40 AUC, which, its worst
+    three, and which of its failures another column holds (:mod:`caftrack.bench.robustness`)."""
+    per = {c.name: {n: c.score.sequences[n].auc for n in sequences} for c in columns}
+    rows = []
+    for c in columns:
+        r = robustness(per[c.name], [per[o.name] for o in columns if o is not c], names=sequences)
+        rows.append([c.name, f"{len(r.failed)} of {r.n}", ", ".join(r.failed) or "-",
+                     ", ".join(f"{n} {a:.2f}" for n, a in r.worst) or "-", ", ".join(r.held_by_others) or "-"])
+    return rows
+
+
 def _seed_stats(col: Column, metric: Metric | str) -> tuple[float, float, int]:
     vals = [ts.overall().score(metric) for ts in col.seed_scores.values()]
     return float(np.mean(vals)), float(np.std(vals, ddof=1)) if len(vals) > 1 else 0.0, len(vals)
@@ -414,6 +431,11 @@ def write_report(
     buf = io.StringIO()
     csv.writer(buf, lineterminator="\n").writerows(csv_rows)
     atomic_write_text(out / "speed.csv", buf.getvalue(), mkdir=True)
+
+    # robustness: failures beside the means (seed 0 / published results, as Tables 1-2)
+    header = ["tracker", *ROBUSTNESS_HEADER]
+    md += ["## Robustness (targets below 0.40 AUC)", "", _md_table(header, robustness_rows(report.columns,
+                                                                                       report.sequences)), ""]
 
     # per sequence
     header = ["sequence", "attributes"] + [x for c in report.columns for x in (f"{c.name} AUC", f"{c.name} P@20")]
