@@ -413,3 +413,17 @@ def test_local_first_still_finds_a_target_that_came_back_elsewhere():
     on = _track(_variant(**RECOVER, **{"recovery.local_first": "true"}), frames, boxes[0])
     iou = iou_many(np.array([r.box for r in on[-14:]]), np.array(boxes[-14:]))
     assert iou[-8:].mean() > 0.6, iou
+
+
+def test_caf_plus_answers_whether_the_target_is_present():
+    """caf-plus 0.10 (recovery.absent_below = 0.13): present is the confidence (the loss signal) at
+    or above the threshold on every frame; on the synthetic video the car's frames are answered
+    present and the empty ones absent; the paper's caf does not answer (None)."""
+    frames, boxes = _scene(_path())
+    results = _track("caf-plus", frames, boxes[0])
+    assert make_tracker("caf-plus").config.recovery.absent_below == 0.13
+    assert all(r.present == (r.confidence >= 0.13) for r in results[1:])
+    gone = [r.present for r, b in zip(results, boxes) if b is None]
+    there = [r.present for r, b in zip(results[1:12], boxes[1:12])]  # before it leaves
+    assert all(there) and sum(not p for p in gone) >= 0.8 * len(gone), (there, gone)
+    assert all(r.present is None for r in _track("caf-plus-0.9", frames[:4], boxes[0]))

@@ -20,11 +20,10 @@ into one diff over ``CAFConfig()``. Only the standard library reads them (``toml
 from __future__ import annotations
 
 import functools
+import tomllib
 from dataclasses import dataclass
 from importlib import resources
 from typing import Any
-
-import tomllib
 
 from ..foundation.errors import ConfigError
 

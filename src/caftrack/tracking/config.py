@@ -198,6 +198,13 @@ class RecoveryConfig(Section):
     #: gain over the presence applies: the track is continuous from the first frame, not a far
     #: place); None: the whole-frame search's rules
     local_score: float | None = setting(None, 0.0, 1.0, kind=float)
+    #: caf-plus 0.10 (issue 31, "target absent" as an answer): the tracker answers
+    #: ``TrackResult.present = False`` on a frame whose confidence (the loss signal: the max fused
+    #: confidence, times the ``fusion.signal`` classifier's) is below this, True elsewhere; it
+    #: still reports a box (its estimate) on every frame. None = no answer (``present`` is None:
+    #: the box is the answer on every frame, the paper). Calibrated on sequences with the target
+    #: cut out for a stretch (docs/absence.md)
+    absent_below: float | None = setting(None, 0.0, 1.0, kind=float)
 
 
 #: the tracking loop's sections (the classifiers' come from :mod:`caftrack.classifiers.catalog`)

@@ -210,7 +210,9 @@ class CAFTracker(Tracker):
         box = state_to_box(estimate)
         for c in running:  # the reported box (siamese.report_calibration); the state keeps the estimate
             box = c.report(box)
-        return TrackResult(box=box, confidence=confidence, info=info)
+        below = self.config.recovery.absent_below
+        present = None if below is None else bool(confidence >= below)
+        return TrackResult(box=box, confidence=confidence, info=info, present=present)
 
     def _score(self, view: FrameView, states: torch.Tensor, clock: _Stopwatch) -> torch.Tensor:
         """``(M, N)`` confidences: every running classifier on every particle (III.B), or with
