@@ -20,17 +20,24 @@ once and nothing is written. A :class:`~caftrack.foundation.errors.CaftrackError
 or truncated image, a frame of another size) stops the run cleanly: everything tracked so far is
 written and the video closed, and the error is returned in :attr:`RunResult.error` for the
 caller to report.
+
+A *live* source (a camera or a stream, :mod:`caftrack.io.camera`) drops the frames the tracker had
+no time for: the log then has a ``dropped`` column, and :attr:`RunResult.dropped` and the summary
+line say how many. A ``view`` (the ``--show`` window, :mod:`caftrack.io.live_view`) is shown every
+tracked frame (:class:`Shown`) and can end the run (the window closed): it then ends as if the
+source had, everything tracked written.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import math
 import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Sequence
+from typing import Callable, Sequence
 
 import numpy as np
 
@@ -42,6 +49,19 @@ from .frames import FrameSource
 from .results import format_box_line
 from .track_log import LogRow, format_log_line, header_line, row_from_result
 from .video import AnnotatedVideoWriter
+
+
+@dataclass(frozen=True)
+class Shown:
+    """What a ``view`` of :func:`run_tracker` gets for each tracked frame."""
+
+    frame: np.ndarray
+    row: LogRow
+    #: the tracker's answer: target in this frame? (``None``: the tracker does not say)
+    present: bool | None
+    gt_box: tuple[float, ...] | None
+    #: a live source's frames dropped so far; ``None`` for files and folders
+    dropped: int | None
 
 
 @dataclass
@@ -59,6 +79,13 @@ class RunResult:
     #: settings the tracker resolved for this machine (``Tracker.settings_in_force``), e.g.
     #: ``{"autoencoder.precision": "float32"}`` where the preset says "auto"
     settings: dict[str, str] = field(default_factory=dict)
+    #: whether the source was live (a camera or stream: frames dropped rather than fallen behind)
+    live: bool = False
+    #: the live source's frames dropped (never tracked) after the first frame
+    dropped: int = 0
+    #: the ``view`` ended the run (its window was closed) after the last row
+    stopped_by_view: bool = False
+
     @property
     def has_fusion_weights(self) -> bool:
         """Whether the tracker reported a fusion weight (``info["weight_<name>"]``) on some frame."""
@@ -126,19 +153,23 @@ class RunResult:
         miou = self.mean_iou
         if miou is not None:
             parts.append(f"mean IoU {miou:.3f}")
+        if self.live:
+            parts.append(f"{self.dropped} camera frames dropped")
+        if self.stopped_by_view:
+            parts.append("window closed")
         if self.error is not None:
             parts.append(f"stopped early after frame {self.n_frames}")
         return ", ".join(parts)
 
 
-def _open_outputs(results_path, log_path, names) -> dict[str, PartialFile]:
+def _open_outputs(results_path, log_path, names, live: bool = False) -> dict[str, PartialFile]:
     """The streaming outputs, opened now: an unwritable path raises :class:`OutputError` here."""
     outputs: dict[str, PartialFile] = {}
     try:
         if results_path is not None:
             outputs["results"] = PartialFile(results_path, "results file")
         if log_path is not None:
-            outputs["log"] = PartialFile(log_path, "log", header=header_line(names))
+            outputs["log"] = PartialFile(log_path, "log", header=header_line(names, live))
     except BaseException:
         for f in outputs.values():
             f.abort()
@@ -148,7 +179,9 @@ def _open_outputs(results_path, log_path, names) -> dict[str, PartialFile]:
 
 def _inputs(source: FrameSource) -> dict[str, Path]:
     """The files ``source`` reads (its video, or its image files, and its annotation files), which
-    no output may overwrite."""
+    no output may overwrite; none for a camera or stream)."""
+    if getattr(source, "target", None) is not None:
+        return {}
     out = {f"source's annotation {Path(f).name}": Path(f) for f in getattr(source, "annotation_files", ())}
     files = getattr(source, "files", None)
     if files is not None:
@@ -167,6 +200,7 @@ def run_tracker(
     video_path: str | Path | None = None,
     progress: bool = True,
     keep_partial: bool = False,
+    view: Callable[[Shown], bool] | None = None,
 ) -> RunResult:
     """Track ``source`` from ``box`` (0-based; ``None`` = the source's first ground-truth box).
 
@@ -181,7 +215,8 @@ def run_tracker(
     its client writes the files and removes the partial one). ``progress`` shows a tqdm bar with frames/s on
     a terminal (it stays silent when stderr is not a TTY). Returns a :class:`RunResult`; a
     mid-run :class:`CaftrackError` (or a failure to move an output onto its target, whose lines
-    then stay in the partial file) is in ``.error``.
+    then stay in the partial file) is in ``.error``. ``view`` is called with a :class:`Shown` after
+    each tracked frame is written; when it returns false the run ends there, as if the source had.
     """
     from tqdm import tqdm
 
@@ -190,12 +225,13 @@ def run_tracker(
         if source.init_box is None:
             raise BoxError(f"no initial box: give --box x,y,w,h (source {source.name} has no ground truth)")
         box = source.init_box
-    result = RunResult(name=source.name, ground_truth=source.ground_truth)
+    live = bool(getattr(source, "live", False))
+    result = RunResult(name=source.name, ground_truth=source.ground_truth, live=live)
     check_distinct({"results file": results_path, "log": log_path, "video": video_path}, _inputs(source))
     names = tuple(getattr(tracker, "classifier_names", ()))
     result.classifier_names = names
     result.settings = dict(getattr(tracker, "settings_in_force", lambda: {})())
-    outputs = _open_outputs(results_path, log_path, names)
+    outputs = _open_outputs(results_path, log_path, names, live)
     video = None
     interrupted = False
     total: int | None = None
@@ -231,26 +267,35 @@ def run_tracker(
         # Tracker.track yields results only; the frame each result belongs to is the one it pulled
         # last (it pulls the next frame only after we resume it), which `current` remembers.
         current: list[np.ndarray] = [first]
+        gaps: list[int] = [0]  # a live source's frames dropped just before the current one
 
         def remember(it):
             for f in it:
                 current[0] = f
+                gaps[0] = int(getattr(source, "last_gap", 0)) if live else 0
                 yield f
 
         t_start = time.perf_counter()
         try:
             for i, (res, secs) in enumerate(tracker.track(remember(itertools.chain([first], frames)), init_box)):
                 row = row_from_result(i + 1, res, secs)
+                if live:
+                    row = dataclasses.replace(row, dropped=gaps[0])
+                    result.dropped += gaps[0]
                 result.rows.append(row)
                 if "results" in outputs:
                     outputs["results"].write(format_box_line(row.box) + "\n")
                 if "log" in outputs:
-                    outputs["log"].write(format_log_line(row, names))
+                    outputs["log"].write(format_log_line(row, names, live))
+                gt_box = tuple(float(v) for v in gt[i]) if gt is not None and i < len(gt) else None
                 if video is not None:
-                    gt_box = tuple(gt[i]) if gt is not None and i < len(gt) else None
                     video.write(
                         current[0], row.box, gt_box=gt_box, frame_number=i + 1, weights=row.weights)
                 bar.update(1)
+                if view is not None and not view(Shown(current[0], row, getattr(res, "present", None), gt_box,
+                                                       result.dropped if live else None)):
+                    result.stopped_by_view = True
+                    break
         except CaftrackError as exc:
             if not result.rows:  # nothing tracked: the init itself failed (e.g. weights, box)
                 raise

@@ -15,7 +15,10 @@ Columns, in this order::
 * ``weight_<name>``: one column per classifier of the tracker's fusion, in its order
   (:attr:`caftrack.foundation.interface.Tracker.classifier_names`; CAF: ``weight_gray``,
   ``weight_gradient``, caf-plus also ``weight_dcf``, ``weight_color``): the fusion weights a_j of
-  Eq. (5); ``nan`` when unknown (the first frame). Trackers without a fusion have none.
+  Eq. (5); ``nan`` when unknown (the first frame). Trackers without a fusion have none;
+* ``dropped`` (last, in the logs of live sources only: a camera or a stream,
+  :mod:`caftrack.io.camera`): the camera frames dropped just before this one (the tracker was busy);
+  their sum is the run's count of dropped frames.
 
 Reading goes by the header, so logs of caftrack 0.1 (whose columns were ``frame,x0,y0,w,h,
 confidence,weight_gray,weight_gradient,updated,seconds[,weight_dcf,weight_color]``) read too.
@@ -39,6 +42,8 @@ from ..foundation.errors import AnnotationError
 BASE_COLUMNS: tuple[str, ...] = ("frame", "x0", "y0", "w", "h", "confidence", "updated", "seconds")
 #: prefix of a fusion-weight column (``weight_gray``)
 WEIGHT_PREFIX = "weight_"
+#: the last column of a live source's log
+DROPPED_COLUMN = "dropped"
 
 NAN = float("nan")
 
@@ -47,7 +52,7 @@ NAN = float("nan")
 class LogRow:
     """One frame of a run. ``x, y, w, h`` is the 0-based box; ``frame`` is 1-based; ``weights``
     maps classifier names to fusion weights (``row.weight_gray`` reads ``weights["gray"]``, nan
-    if absent)."""
+    if absent); ``dropped``: a live source's frames dropped just before this one (``None``: not live)."""
 
     frame: int
     x: float
@@ -58,6 +63,7 @@ class LogRow:
     updated: bool = False
     seconds: float = NAN
     weights: Mapping[str, float] = field(default_factory=dict)
+    dropped: int | None = None
 
     @property
     def box(self) -> Box:
@@ -106,7 +112,8 @@ def _as_row(r: LogRow | Mapping[str, Any]) -> LogRow:
         weights = dict(d.get("weights") or {}) | weights_of(d)
         return LogRow(frame=int(d["frame"]), x=_float(x), y=_float(y), w=_float(d["w"]), h=_float(d["h"]),
                       confidence=_float(d.get("confidence")), updated=bool(d.get("updated", False)),
-                      seconds=_float(d.get("seconds")), weights=weights)
+                      seconds=_float(d.get("seconds")), weights=weights,
+                      dropped=None if d.get("dropped") is None else int(d["dropped"]))
     raise TypeError(f"a log row must be a LogRow or a mapping, got {type(r).__name__}")
 
 
@@ -114,23 +121,25 @@ def _fmt(v: float) -> str:
     return "nan" if math.isnan(v) else format(v, ".10g")
 
 
-def columns(names: Sequence[str]) -> tuple[str, ...]:
-    """The columns of a log of a tracker fusing the classifiers ``names``."""
-    return (*BASE_COLUMNS, *(WEIGHT_PREFIX + n for n in names))
+def columns(names: Sequence[str], live: bool = False) -> tuple[str, ...]:
+    """The columns of a log of a tracker fusing the classifiers ``names`` (``live``: with the
+    ``dropped`` column of a live source's log)."""
+    return (*BASE_COLUMNS, *(WEIGHT_PREFIX + n for n in names), *((DROPPED_COLUMN,) if live else ()))
 
 
-def header_line(names: Sequence[str]) -> str:
+def header_line(names: Sequence[str], live: bool = False) -> str:
     """The CSV header line (with its line end) of a log of the classifiers ``names``."""
-    return ",".join(columns(names)) + "\n"
+    return ",".join(columns(names, live)) + "\n"
 
 
-def format_log_line(row: LogRow | Mapping[str, Any], names: Sequence[str]) -> str:
-    """One CSV line (with its line end) for ``row`` under :func:`header_line` of ``names``; for
-    logs written as a run goes (:class:`caftrack.foundation.atomic.PartialFile`)."""
+def format_log_line(row: LogRow | Mapping[str, Any], names: Sequence[str], live: bool = False) -> str:
+    """One CSV line (with its line end) for ``row`` under :func:`header_line` of ``names`` and
+    ``live``; for logs written as a run goes (:class:`caftrack.foundation.atomic.PartialFile`)."""
     r = _as_row(row)
     return ",".join([
         str(r.frame), _fmt(r.x), _fmt(r.y), _fmt(r.w), _fmt(r.h), _fmt(r.confidence), "1" if r.updated else "0",
         _fmt(r.seconds), *(_fmt(_float(r.weights.get(n))) for n in names),
+        *((str(int(r.dropped or 0)),) if live else ()),
     ]) + "\n"
 
 
@@ -140,10 +149,12 @@ def weight_names(rows: Iterable[LogRow | Mapping[str, Any]]) -> tuple[str, ...]:
 
 
 def format_track_log(rows: Iterable[LogRow | Mapping[str, Any]], names: Sequence[str] | None = None) -> str:
-    """The whole CSV text of ``rows`` (weight columns ``names``; default :func:`weight_names`)."""
-    rows = [_as_row(r) for r in rows]
-    names = weight_names(rows) if names is None else tuple(names)
-    return header_line(names) + "".join(format_log_line(r, names) for r in rows)
+    """The whole CSV text of ``rows`` (weight columns ``names``; default :func:`weight_names`; the
+    ``dropped`` column if a row has a count)."""
+    rows_ = [_as_row(r) for r in rows]
+    names = weight_names(rows_) if names is None else tuple(names)
+    live = any(r.dropped is not None for r in rows_)
+    return header_line(names, live) + "".join(format_log_line(r, names, live) for r in rows_)
 
 
 def write_track_log(path: str | Path, rows: Iterable[LogRow | Mapping[str, Any]],
@@ -196,6 +207,7 @@ def _read_track_log(p: Path) -> list[LogRow]:
             raise AnnotationError(f"track log {p} line 1: missing column(s) {','.join(missing)}")
         idx = {c: header.index(c) for c in BASE_COLUMNS}
         weight_idx = {h[len(WEIGHT_PREFIX):]: k for k, h in enumerate(header) if h.startswith(WEIGHT_PREFIX)}
+        dropped_idx = header.index(DROPPED_COLUMN) if DROPPED_COLUMN in header else None
         out: list[LogRow] = []
         for lineno, rec in enumerate(rd, start=2):
             if not rec or all(not v.strip() for v in rec):
@@ -218,6 +230,7 @@ def _read_track_log(p: Path) -> list[LogRow]:
                     updated=updated,
                     seconds=float(rec[idx["seconds"]]),
                     weights={n: float(rec[k]) for n, k in weight_idx.items()},
+                    dropped=None if dropped_idx is None else int(rec[dropped_idx]),
                 ))
             except ValueError:
                 raise AnnotationError(

@@ -1,10 +1,9 @@
 """Annotated output video: tracked box, ground truth, frame number and the fusion weights.
 
 Frames are ``uint8`` gray ``(H, W)`` or **BGR** ``(H, W, 3)``; gray frames are written as BGR.
-Boxes are the library's 0-based ``(x, y, w, h)``: a box covers pixels ``x .. x+w-1`` and
-``y .. y+h-1``, and that is the rectangle drawn. Colours (BGR): tracked box red, ground truth
-green; one fusion-weight bar per classifier in the colours of :mod:`caftrack.io.classifier_style`
-(the gray-image model light gray here, since Fig. 7's black would vanish on a dark frame).
+Boxes are the library's 0-based ``(x, y, w, h)``. What is drawn (tracked box red, ground truth
+green, one fusion-weight bar per classifier) is :func:`caftrack.io.overlay.draw_track`, shared with
+the live window.
 
 The frames go into a hidden ``.<name>.partial<suffix>`` beside the target (``.cardark.mp4.partial.mp4``:
 OpenCV picks the container from the suffix) and :meth:`AnnotatedVideoWriter.close` moves it onto the
@@ -20,7 +19,6 @@ Usage::
 
 from __future__ import annotations
 
-import math
 import os
 from pathlib import Path
 from typing import Mapping, Sequence
@@ -31,45 +29,12 @@ import numpy as np
 from ..foundation.atomic import check_target, clear_link
 from ..foundation.errors import FrameError, OutputError
 from ..foundation.native_stderr import captured_stderr
-from .classifier_style import style
+from .overlay import GT_COLOR, TRACK_COLOR, draw_track, finite
+
+__all__ = ["AnnotatedVideoWriter", "FOURCCS", "GT_COLOR", "TRACK_COLOR"]
 
 #: file suffix -> fourcc
 FOURCCS = {".mp4": "mp4v", ".m4v": "mp4v", ".mov": "mp4v", ".avi": "MJPG"}
-
-TRACK_COLOR = (0, 0, 255)  # red
-GT_COLOR = (0, 200, 0)  # green
-TEXT_COLOR = (255, 255, 255)
-
-
-def _finite(v) -> bool:
-    try:
-        return v is not None and math.isfinite(float(v))
-    except (TypeError, ValueError):
-        return False
-
-
-def _rect(img: np.ndarray, box: Sequence[float] | None, color, thickness: int = 2) -> None:
-    if box is None or not all(_finite(v) for v in box):
-        return
-    x, y, w, h = (float(v) for v in box)
-    if w <= 0 or h <= 0:
-        return
-    p1 = (int(round(x)), int(round(y)))
-    p2 = (int(round(x + w - 1)), int(round(y + h - 1)))
-    cv2.rectangle(img, p1, p2, color, thickness, lineType=cv2.LINE_AA)
-
-
-def _panel(img: np.ndarray, x0: int, y0: int, x1: int, y1: int) -> None:
-    """Darken a rectangle so that text and bars on it read on any frame."""
-    h, w = img.shape[:2]
-    x0, y0, x1, y1 = max(0, x0), max(0, y0), min(w, x1), min(h, y1)
-    if x1 > x0 and y1 > y0:
-        img[y0:y1, x0:x1] = (img[y0:y1, x0:x1].astype(np.uint16) * 3 // 10).astype(np.uint8)
-
-
-def _text(img: np.ndarray, text: str, org: tuple[int, int], color=TEXT_COLOR, scale: float = 0.45) -> None:
-    cv2.putText(img, text, org, cv2.FONT_HERSHEY_SIMPLEX, scale, color, 1, cv2.LINE_AA)
-
 
 class AnnotatedVideoWriter:
     """Write annotated frames to ``path`` (``.mp4/.m4v/.mov`` -> 'mp4v', ``.avi`` -> 'MJPG').
@@ -92,7 +57,7 @@ class AnnotatedVideoWriter:
         w, h = (int(v) for v in frame_size)
         if w <= 0 or h <= 0:
             raise FrameError(f"video {self.path}: bad frame size {w}x{h}")
-        fps = float(fps) if _finite(fps) and float(fps) > 0 else 30.0
+        fps = float(fps) if finite(fps) and float(fps) > 0 else 30.0
         self.fps = fps
         self.frame_size = (w, h)
         self.frames_written = 0
@@ -126,34 +91,9 @@ class AnnotatedVideoWriter:
         frame_number: int | None = None,
         weights: Mapping[str, float] | None = None,
     ) -> np.ndarray:
-        """Return a BGR copy of ``frame`` with the overlays drawn (see :meth:`write`)."""
-        if frame.ndim == 2:
-            img = cv2.cvtColor(frame, cv2.COLOR_GRAY2BGR)
-        elif frame.ndim == 3 and frame.shape[2] == 3:
-            img = frame.copy()
-        else:
-            raise FrameError(f"video {self.path}: cannot write a frame of shape {frame.shape}")
-        _rect(img, gt_box, GT_COLOR, 1)
-        _rect(img, box, TRACK_COLOR, 2)
-        if frame_number is not None:
-            _panel(img, 0, 0, 56, 22)
-            _text(img, f"#{int(frame_number):04d}", (5, 16))
-        # fusion weights: text + one bar per classifier that has a weight, bottom-left
-        H = img.shape[0]
-        bar_len = 60
-        bars = [(style(name, k).short, float(wv), style(name, k).bar)
-                for k, (name, wv) in enumerate((weights or {}).items()) if wv is not None and _finite(wv)]
-        if bars:
-            _panel(img, 0, H - 4 - 14 * len(bars), 80 + bar_len + 6, H)
-        for k, (label, wv, color) in enumerate(bars):
-            y = H - 12 - 14 * (len(bars) - 1 - k)
-            _text(img, f"{label} {wv:.2f}", (5, y + 8), color, 0.4)
-            x0 = 80
-            fill = int(round(bar_len * min(max(wv, 0.0), 1.0)))
-            if fill > 0:
-                cv2.rectangle(img, (x0, y), (x0 + fill, y + 8), color, -1)
-            cv2.rectangle(img, (x0, y), (x0 + bar_len, y + 8), (255, 255, 255), 1)
-        return img
+        """Return a BGR copy of ``frame`` with the overlays drawn (see :meth:`write`;
+        :func:`caftrack.io.overlay.draw_track`)."""
+        return draw_track(frame, box, gt_box, frame_number, weights, where=f"video {self.path}")
 
     def write(
         self,
