@@ -280,11 +280,12 @@ def test_new_user_stumbles(tmp_path, capfd):
 
 
 def test_messages_that_say_where_and_what_to_do(tmp_path, capfd):
-    """Issue 29's new-user list: a URL source was mangled ('http:/127.0.0.1:9/x.mp4 does not exist'); a
-    NaN first ground-truth box named no file or line; an OTB-named folder with fewer frames did not say
-    why; report after its manifest's root vanished said only 'pass --root'."""
+    """Issue 29's new-user list: a URL source was mangled ('http:/127.0.0.1:9/x.mp4 does not exist'; since
+    issue 31 streams are read, and one that cannot be opened says so); a NaN first ground-truth box named
+    no file or line; an OTB-named folder with fewer frames did not say why; report after its manifest's
+    root vanished said only 'pass --root'."""
     code, _, err = run(["track", "http://127.0.0.1:9/x.mp4", "--box", "1,2,3,4"], capfd)
-    assert code == 2 and "source http://127.0.0.1:9/x.mp4 is a URL" in one_line_error(err)
+    assert code == 2 and "http://127.0.0.1:9/x.mp4 cannot be opened (unreachable" in one_line_error(err)
     from test_cli_track import copy_clip
 
     seq = copy_clip(tmp_path, 3)

@@ -214,7 +214,9 @@ class CaptureSource(FrameSource):
         self._stopping.set()
         if self._thread is not None:
             self._thread.join(timeout=TIMEOUT_MS / 1000 + 1)
-            if self._thread.is_alive():
+            if self._thread.is_alive():  # stuck in a read: leave it (and the capture) alone, once
+                self._thread = None
+                self._cap = None
                 return
             self._thread = None
         if self._cap is not None:
