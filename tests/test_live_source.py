@@ -23,6 +23,7 @@ from caftrack.io.frames import open_source
 from caftrack.io.latest_frame import LatestFrame
 from caftrack.io.results import read_boxes
 from caftrack.io.track_log import read_track_log
+
 from live_fakes import BASE, GatedCapture, LiveStub, MJPEGServer, PacedCapture, frame_number, make_frame
 
 
