@@ -86,6 +86,7 @@ class TkWindow:
         self.root.bind("<KeyPress>", self._key)
         self._selecting = False
         self.root.update()
+        self.root.focus_force()  # keys (q, Esc, Enter) reach the window
 
     # -- events -------------------------------------------------------------------------------------
     def _closed(self) -> None:
@@ -134,14 +135,16 @@ class TkWindow:
         self.root.update_idletasks()
         return self.canvas.winfo_rootx(), self.canvas.winfo_rooty()
 
+    def sync(self) -> None:
+        """Draw what is pending and wait until the display has it (a round trip to the X server):
+        a screenshot taken next shows it."""
+        self.root.update_idletasks()
+        self.root.winfo_pointerxy()
+
     # -- selecting ----------------------------------------------------------------------------------
     def select_box(self, frame: np.ndarray) -> Box | None:
         """Let the user draw a box on ``frame``; the 0-based ``(x, y, w, h)``, or ``None`` if
         cancelled or accepted empty. Pressing again starts a new box."""
-        img = as_bgr(frame)
-        panel(img, 0, img.shape[0] - 20, 8 + 7 * len(SELECT_HINT), img.shape[0])
-        text(img, SELECT_HINT, (4, img.shape[0] - 6), scale=0.4)
-        self.show(img)
         h, w = frame.shape[:2]
         corners: dict[str, tuple[int, int]] = {}
         rect = self.canvas.create_rectangle(0, 0, 0, 0, outline=_tk_colour(SELECT_COLOR), width=2, state="hidden")
@@ -164,6 +167,12 @@ class TkWindow:
         for seq, fn in bindings:
             self.canvas.bind(seq, fn)
         self._selecting = True
+        # the frame with the hint, shown once the bindings are in place (what is seen can be used)
+        img = as_bgr(frame)
+        panel(img, 0, h - 20, 8 + 7 * len(SELECT_HINT), h)
+        text(img, SELECT_HINT, (4, h - 6), scale=0.4)
+        self.show(img)
+        self.canvas.tag_raise(rect)
         try:
             self.root.focus_force()
             self.root.wait_variable(self._answer)
