@@ -137,28 +137,12 @@ class FusionConfig(Section):
     #: particle is scored.
     cascade: tuple[str, ...] = setting((), kind=tuple, items=str)
     cascade_keep: int = setting(0, 0, 100_000)
-    #: per-frame arbitration by certainty (issue 27 and 28; **gap**, not in the paper): the
-    #: classifiers named here do not run (no look, no score, no learning; weight 0 in Eq. 5, the
-    #: fusion is over the others) on a frame where the ``fusion.signal`` classifier (the Siamese
-    #: network) is sure of the target: its presence after its look (its confidence at its own best
-    #: place, the margin over its reference peak) at least ``sure_above``, and the target not lost.
-    #: () = every classifier on every frame (the paper)
-    sure_skip: tuple[str, ...] = setting((), kind=tuple, items=str)
-    sure_above: float = setting(0.9, 0.0, 1.0)
 
     def check(self) -> None:
         if self.cascade and self.cascade_keep < 2:
             raise ConfigError("fusion.cascade needs fusion.cascade_keep >= 2 particles to score")
         if len(set(self.cascade)) != len(self.cascade):
             raise ConfigError(f"fusion.cascade names a classifier twice: {self.cascade}")
-        if self.sure_skip and not self.signal:
-            raise ConfigError("fusion.sure_skip needs fusion.signal (the classifier whose certainty decides)")
-        if self.signal in self.sure_skip:
-            raise ConfigError(f"fusion.sure_skip cannot name the signal classifier {self.signal!r}")
-        if self.sure_skip and self.rule != "adaptive":
-            raise ConfigError("fusion.sure_skip fuses a subset by Eq. (1)-(5): it needs fusion.rule=adaptive")
-        if len(set(self.sure_skip)) != len(self.sure_skip):
-            raise ConfigError(f"fusion.sure_skip names a classifier twice: {self.sure_skip}")
         if self.gate_while_lost and not self.signal:
             raise ConfigError("fusion.gate_while_lost needs fusion.signal (the classifier that gates)")
         if self.rule == "fixed" and not sum(self.weights) > 0:
@@ -335,10 +319,6 @@ class CAFConfig:
         if round(n_top) < 2:
             raise ConfigError(f"fusion.top_fraction x particles.num_particles must be at least 2 particles "
                               f"(Eq. 2 divides by n - 1), got {n_top:g}")
-        for name in f.sure_skip:
-            if name not in catalog.CLASSIFIERS:
-                raise ConfigError(f"fusion.sure_skip names {name!r}, not a classifier "
-                                  f"({', '.join(catalog.CLASSIFIERS)})")
         if f.cascade:
             for name in f.cascade:
                 if name not in catalog.CLASSIFIERS:

@@ -127,9 +127,6 @@ class CAFTracker(Tracker):
         self._cascaded = [i for i in self._running if self.classifier_names[i] in cascaded]
         self._ranking = [i for i in self._running if i not in self._cascaded]
         self._signal = self.classifier_names.index(signal) if signal else None
-        # fusion.sure_skip: the running classifiers left out on a frame the signal classifier is sure of
-        skippable = set(self.config.fusion.sure_skip)
-        self._sure_skip = [i for i in self._running if self.classifier_names[i] in skippable]
         self._frame_shape: tuple[int, int] | None = None
 
     def settings_in_force(self) -> dict[str, str]:
@@ -187,16 +184,12 @@ class CAFTracker(Tracker):
         self._frames += 1
         view = self._view(frame, self._frames)
         previous = self._estimate
-        proposals, active = self._look(view, previous, clock)
-        running = [self._classifiers[i] for i in active]
+        running = [self._classifiers[i] for i in self._running]
+        proposals = self._look(view, previous, running, clock)
         states = self._motion.propagate(self._pf, previous, proposals)  # importance sampling (III.C)
         clock.lap("propagate")
-        conf = self._score(view, states, clock, active)
-        if len(active) == len(self._running):
-            weights = fusion_weights(self.config.fusion, states, conf)  # Eq. (1)-(5)
-        else:  # fusion.sure_skip: Eq. (1)-(5) over the classifiers that ran, 0 for the others
-            weights = torch.zeros(len(self._classifiers), dtype=torch.float64)
-            weights[active] = fusion_weights(self.config.fusion, states, conf[active])
+        conf = self._score(view, states, clock)
+        weights = fusion_weights(self.config.fusion, states, conf)  # Eq. (1)-(5)
         fused = fuse(conf, weights)  # Eq. (8); tau is on its max (III.C)
         final = gated(fused, conf, self._likelihood_gate())  # times the gate classifier's confidence
         best = self._pf.observe(final, self.config.particles.likelihood_sigma)  # Eq. (9), (11), max weight
@@ -213,8 +206,7 @@ class CAFTracker(Tracker):
         self._estimate = estimate
         clock.lap("learn")
         info: dict[str, object] = {f"weight_{n}": float(w) for n, w in zip(self.classifier_names, weights)}
-        info.update(updated=updated, lost=self._recovery.lost, sure=len(active) < len(self._running),
-                    timings=clock.total())
+        info.update(updated=updated, lost=self._recovery.lost, timings=clock.total())
         box = state_to_box(estimate)
         for c in running:  # the reported box (siamese.report_calibration); the state keeps the estimate
             box = c.report(box)
@@ -222,19 +214,17 @@ class CAFTracker(Tracker):
         present = None if below is None else bool(confidence >= below)
         return TrackResult(box=box, confidence=confidence, info=info, present=present)
 
-    def _score(self, view: FrameView, states: torch.Tensor, clock: _Stopwatch, active: list[int]) -> torch.Tensor:
-        """``(M, N)`` confidences: every ``active`` classifier on every particle (III.B), or with
+    def _score(self, view: FrameView, states: torch.Tensor, clock: _Stopwatch) -> torch.Tensor:
+        """``(M, N)`` confidences: every running classifier on every particle (III.B), or with
         ``fusion.cascade`` the classifiers named there only on the ``cascade_keep`` particles that
-        the others' fused confidence (Eq. 1-5, 8 over them alone) ranks best, 0 on the rest (and
-        on every particle for a classifier that does not run on this frame)."""
+        the others' fused confidence (Eq. 1-5, 8 over them alone) ranks best, 0 on the rest."""
         f = self.config.fusion
         conf = torch.zeros((len(self._classifiers), states.shape[0]))
-        first = [i for i in self._ranking if i in active]
-        later = [i for i in self._cascaded if i in active]
+        first, later = self._ranking, self._cascaded
         n = states.shape[0]
         keep_count = max(f.cascade_keep, top_count(n, f.top_fraction))  # Eq. (1)-(2) rank scored particles
         if not first or keep_count >= n:
-            first, later = active, []
+            first, later = self._running, []
         for i in first:
             conf[i] = self._classifiers[i].score(view, states)
             clock.lap(f"score_{self.classifier_names[i]}")
@@ -256,40 +246,25 @@ class CAFTracker(Tracker):
             return self._gate
         return self._signal if self.config.fusion.gate_while_lost and self._recovery.lost else None
 
-    def _look(self, view: FrameView, previous: torch.Tensor,
-              clock: _Stopwatch | None = None) -> tuple[list, list[int]]:
+    def _look(self, view: FrameView, previous: torch.Tensor, running: list[Classifier],
+              clock: _Stopwatch | None = None) -> list:
         """The prediction (moved to a whole-frame find while the target is lost), then every
-        classifier's look around it: the proposals to seed particles at, in the classifiers' order,
-        and the classifiers that run on this frame (``fusion.sure_skip``: the signal classifier
-        looks first, and when it is sure, those named there do not run). ``clock``: the stages
-        ``recovery`` and ``look_<classifier>``."""
+        classifier's look around it: the proposals to seed particles at (``clock``: the stages
+        ``recovery`` and ``look_<classifier>``)."""
         view.prediction = self._motion.predict(previous)
-        find = self._recovery.search(view, [self._classifiers[i] for i in self._running], previous)
+        find = self._recovery.search(view, running, previous)
         if find is not None:
             view.prediction = self._motion.relocate(view.prediction, find)
         if clock is not None:
             clock.lap("recovery")
-        order = list(self._running)
-        signal = self._signal
-        decide = bool(self._sure_skip) and signal is not None and not self._recovery.lost
-        if decide and signal is not None:
-            order.remove(signal)
-            order.insert(0, signal)
-        found: dict[int, object] = {}
-        active = list(self._running)
-        for i in order:
-            if i not in active:
-                continue
-            c = self._classifiers[i]
+        proposals = []
+        for c in running:
             p = c.look(view)
             if p is not None:
-                found[i] = p
+                proposals.append(p)
             if clock is not None:
                 clock.lap(f"look_{c.name}")
-            if decide and i == signal and c.presence >= self.config.fusion.sure_above:
-                active = [j for j in active if j not in self._sure_skip]
-        proposals = [found[i] for i in sorted(found)]
-        return proposals + ([find] if find else []), active
+        return proposals + ([find] if find else [])
 
     def _learn(self, view: FrameView, estimate: torch.Tensor, step: LearnStep, running: list[Classifier]) -> bool:
         """The update policy (III.C): below caf-plus's gate, or while the target is lost with
