@@ -154,3 +154,27 @@ def test_fusion_plot_draws_the_weights_a_tracker_has(tmp_path):
     assert list(_weights_from(other)[1]) == ["gray", "center"]
     _png_ok(plot_fusion_weights(other, tmp_path / "other.png"))
     _png_ok(plot_fusion_weights(plus, tmp_path / "plus.png"))
+
+
+def test_a_tracker_that_answers_present_gets_a_present_column(tmp_path):
+    """caf-plus (recovery.absent_below) answers whether the target is in the frame: `track --log`
+    writes a present column (1 / 0, the answer confidence >= the threshold; frame 1 is 1), read back as
+    LogRow.present; the paper's caf does not answer and its log has no such column."""
+    from pathlib import Path
+
+    from caftrack.cli import main
+    from caftrack.io.track_log import read_track_log
+
+    clip = Path(__file__).resolve().parents[1] / "data" / "clips" / "CarDark-100"
+    log = tmp_path / "plus.csv"
+    assert main(["track", str(clip), "--tracker", "caf-plus[recovery.absent_below=0.75]", "--frames", "12",
+                 "--log", str(log)]) == 0
+    assert log.read_text().splitlines()[0].endswith(",weight_siamese,present")
+    rows = read_track_log(log)
+    assert rows[0].present is True
+    assert all(r.present == (r.confidence >= 0.75) for r in rows[1:])
+    assert {r.present for r in rows[1:]} == {True, False}  # 0.75 splits these frames (0.66-0.84)
+    plain = tmp_path / "caf.csv"
+    assert main(["track", str(clip), "--tracker", "caf-plus-0.9", "--frames", "3", "--log", str(plain)]) == 0
+    assert "present" not in plain.read_text().splitlines()[0]
+    assert all(r.present is None for r in read_track_log(plain))

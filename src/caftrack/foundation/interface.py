@@ -48,6 +48,9 @@ class Tracker:
     #: (CAF: ``CAFConfig.classifiers``); per-frame logs, TraX properties and fusion plots take
     #: their columns from it. Empty for trackers without a fusion.
     classifier_names: tuple[str, ...] = ()
+    #: whether :meth:`update` answers ``TrackResult.present`` (True / False) rather than None;
+    #: per-frame logs then carry a ``present`` column (caf-plus since 0.10)
+    reports_presence: bool = False
 
     def init(self, frame: np.ndarray, box: Box) -> None:  # pragma: no cover - abstract
         raise NotImplementedError

@@ -162,14 +162,14 @@ class RunResult:
         return ", ".join(parts)
 
 
-def _open_outputs(results_path, log_path, names, live: bool = False) -> dict[str, PartialFile]:
+def _open_outputs(results_path, log_path, names, live: bool = False, present: bool = False) -> dict[str, PartialFile]:
     """The streaming outputs, opened now: an unwritable path raises :class:`OutputError` here."""
     outputs: dict[str, PartialFile] = {}
     try:
         if results_path is not None:
             outputs["results"] = PartialFile(results_path, "results file")
         if log_path is not None:
-            outputs["log"] = PartialFile(log_path, "log", header=header_line(names, live))
+            outputs["log"] = PartialFile(log_path, "log", header=header_line(names, live, present))
     except BaseException:
         for f in outputs.values():
             f.abort()
@@ -231,7 +231,8 @@ def run_tracker(
     names = tuple(getattr(tracker, "classifier_names", ()))
     result.classifier_names = names
     result.settings = dict(getattr(tracker, "settings_in_force", lambda: {})())
-    outputs = _open_outputs(results_path, log_path, names, live)
+    answers = bool(getattr(tracker, "reports_presence", False))  # the log's present column
+    outputs = _open_outputs(results_path, log_path, names, live, answers)
     video = None
     interrupted = False
     total: int | None = None
@@ -286,7 +287,7 @@ def run_tracker(
                 if "results" in outputs:
                     outputs["results"].write(format_box_line(row.box) + "\n")
                 if "log" in outputs:
-                    outputs["log"].write(format_log_line(row, names, live))
+                    outputs["log"].write(format_log_line(row, names, live, answers))
                 gt_box = tuple(float(v) for v in gt[i]) if gt is not None and i < len(gt) else None
                 if video is not None:
                     video.write(

@@ -16,6 +16,10 @@ Columns, in this order::
   (:attr:`caftrack.foundation.interface.Tracker.classifier_names`; CAF: ``weight_gray``,
   ``weight_gradient``, caf-plus also ``weight_dcf``, ``weight_color``): the fusion weights a_j of
   Eq. (5); ``nan`` when unknown (the first frame). Trackers without a fusion have none;
+* ``present`` (in the logs of trackers that answer whether the target is in the frame,
+  :attr:`caftrack.foundation.interface.Tracker.reports_presence`: caf-plus since 0.10): ``1`` where the
+  tracker says the target is present, ``0`` where it says absent (its box is still its estimate);
+  frame 1 (the given box) is ``1``;
 * ``dropped`` (last, in the logs of live sources only: a camera or a stream,
   :mod:`caftrack.io.camera`): the camera frames dropped just before this one (the tracker was busy);
   their sum is the run's count of dropped frames.
@@ -44,6 +48,8 @@ BASE_COLUMNS: tuple[str, ...] = ("frame", "x0", "y0", "w", "h", "confidence", "u
 WEIGHT_PREFIX = "weight_"
 #: the last column of a live source's log
 DROPPED_COLUMN = "dropped"
+#: the column of a tracker's present / absent answer (before ``dropped``)
+PRESENT_COLUMN = "present"
 
 NAN = float("nan")
 
@@ -52,7 +58,8 @@ NAN = float("nan")
 class LogRow:
     """One frame of a run. ``x, y, w, h`` is the 0-based box; ``frame`` is 1-based; ``weights``
     maps classifier names to fusion weights (``row.weight_gray`` reads ``weights["gray"]``, nan
-    if absent); ``dropped``: a live source's frames dropped just before this one (``None``: not live)."""
+    if absent); ``dropped``: a live source's frames dropped just before this one (``None``: not live);
+    ``present``: the tracker's answer whether the target is in the frame (``None``: it does not say)."""
 
     frame: int
     x: float
@@ -64,6 +71,7 @@ class LogRow:
     seconds: float = NAN
     weights: Mapping[str, float] = field(default_factory=dict)
     dropped: int | None = None
+    present: bool | None = None
 
     @property
     def box(self) -> Box:
@@ -96,8 +104,9 @@ def row_from_result(frame: int, result: Any, seconds: float = NAN) -> LogRow:
     conf = _float(getattr(result, "confidence", None))
     if math.isnan(conf) and "confidence" in info:
         conf = _float(info["confidence"])
+    present = getattr(result, "present", None)
     return LogRow(frame=int(frame), x=x, y=y, w=w, h=h, confidence=conf, updated=bool(info.get("updated", False)),
-                  seconds=_float(seconds), weights=weights_of(info))
+                  seconds=_float(seconds), weights=weights_of(info), present=None if present is None else bool(present))
 
 
 def _as_row(r: LogRow | Mapping[str, Any]) -> LogRow:
@@ -113,7 +122,8 @@ def _as_row(r: LogRow | Mapping[str, Any]) -> LogRow:
         return LogRow(frame=int(d["frame"]), x=_float(x), y=_float(y), w=_float(d["w"]), h=_float(d["h"]),
                       confidence=_float(d.get("confidence")), updated=bool(d.get("updated", False)),
                       seconds=_float(d.get("seconds")), weights=weights,
-                      dropped=None if d.get("dropped") is None else int(d["dropped"]))
+                      dropped=None if d.get("dropped") is None else int(d["dropped"]),
+                      present=None if d.get("present") is None else bool(d["present"]))
     raise TypeError(f"a log row must be a LogRow or a mapping, got {type(r).__name__}")
 
 
@@ -121,24 +131,28 @@ def _fmt(v: float) -> str:
     return "nan" if math.isnan(v) else format(v, ".10g")
 
 
-def columns(names: Sequence[str], live: bool = False) -> tuple[str, ...]:
-    """The columns of a log of a tracker fusing the classifiers ``names`` (``live``: with the
-    ``dropped`` column of a live source's log)."""
-    return (*BASE_COLUMNS, *(WEIGHT_PREFIX + n for n in names), *((DROPPED_COLUMN,) if live else ()))
+def columns(names: Sequence[str], live: bool = False, present: bool = False) -> tuple[str, ...]:
+    """The columns of a log of a tracker fusing the classifiers ``names`` (``present``: with the
+    column of its present / absent answer; ``live``: with the ``dropped`` column of a live source's log)."""
+    return (*BASE_COLUMNS, *(WEIGHT_PREFIX + n for n in names), *((PRESENT_COLUMN,) if present else ()),
+            *((DROPPED_COLUMN,) if live else ()))
 
 
-def header_line(names: Sequence[str], live: bool = False) -> str:
+def header_line(names: Sequence[str], live: bool = False, present: bool = False) -> str:
     """The CSV header line (with its line end) of a log of the classifiers ``names``."""
-    return ",".join(columns(names, live)) + "\n"
+    return ",".join(columns(names, live, present)) + "\n"
 
 
-def format_log_line(row: LogRow | Mapping[str, Any], names: Sequence[str], live: bool = False) -> str:
-    """One CSV line (with its line end) for ``row`` under :func:`header_line` of ``names`` and
-    ``live``; for logs written as a run goes (:class:`caftrack.foundation.atomic.PartialFile`)."""
+def format_log_line(row: LogRow | Mapping[str, Any], names: Sequence[str], live: bool = False,
+                    present: bool = False) -> str:
+    """One CSV line (with its line end) for ``row`` under :func:`header_line` of ``names``, ``live``
+    and ``present``; for logs written as a run goes (:class:`caftrack.foundation.atomic.PartialFile`).
+    A row without an answer is written present (``1``: frame 1's given box)."""
     r = _as_row(row)
     return ",".join([
         str(r.frame), _fmt(r.x), _fmt(r.y), _fmt(r.w), _fmt(r.h), _fmt(r.confidence), "1" if r.updated else "0",
         _fmt(r.seconds), *(_fmt(_float(r.weights.get(n))) for n in names),
+        *(("0" if r.present is False else "1",) if present else ()),
         *((str(int(r.dropped or 0)),) if live else ()),
     ]) + "\n"
 
@@ -154,7 +168,8 @@ def format_track_log(rows: Iterable[LogRow | Mapping[str, Any]], names: Sequence
     rows_ = [_as_row(r) for r in rows]
     names = weight_names(rows_) if names is None else tuple(names)
     live = any(r.dropped is not None for r in rows_)
-    return header_line(names, live) + "".join(format_log_line(r, names, live) for r in rows_)
+    present = any(r.present is not None for r in rows_)
+    return header_line(names, live, present) + "".join(format_log_line(r, names, live, present) for r in rows_)
 
 
 def write_track_log(path: str | Path, rows: Iterable[LogRow | Mapping[str, Any]],
@@ -172,6 +187,15 @@ def write_track_log(path: str | Path, rows: Iterable[LogRow | Mapping[str, Any]]
 
 _TRUE = {"1", "true", "yes", "y", "t"}
 _FALSE = {"0", "false", "no", "n", "f", ""}
+
+
+def _flag(text: str) -> bool:
+    v = text.strip().lower()
+    if v in _TRUE:
+        return True
+    if v in _FALSE:
+        return False
+    raise ValueError(v)
 
 
 def read_track_log(path: str | Path) -> list[LogRow]:
@@ -208,6 +232,7 @@ def _read_track_log(p: Path) -> list[LogRow]:
         idx = {c: header.index(c) for c in BASE_COLUMNS}
         weight_idx = {h[len(WEIGHT_PREFIX):]: k for k, h in enumerate(header) if h.startswith(WEIGHT_PREFIX)}
         dropped_idx = header.index(DROPPED_COLUMN) if DROPPED_COLUMN in header else None
+        present_idx = header.index(PRESENT_COLUMN) if PRESENT_COLUMN in header else None
         out: list[LogRow] = []
         for lineno, rec in enumerate(rd, start=2):
             if not rec or all(not v.strip() for v in rec):
@@ -231,6 +256,7 @@ def _read_track_log(p: Path) -> list[LogRow]:
                     seconds=float(rec[idx["seconds"]]),
                     weights={n: float(rec[k]) for n, k in weight_idx.items()},
                     dropped=None if dropped_idx is None else int(rec[dropped_idx]),
+                    present=None if present_idx is None else _flag(rec[present_idx]),
                 ))
             except ValueError:
                 raise AnnotationError(

@@ -107,6 +107,7 @@ class CAFTracker(Tracker):
         self.config = cfg.replace(**overrides) if overrides else cfg
         self.name = tracker_name(self.config)
         self.classifier_names = self.config.classifiers
+        self.reports_presence = self.config.recovery.absent_below is not None
         if self.config.threads:
             torch.set_num_threads(int(self.config.threads))
         keep_frame_buffers()  # per-frame arrays off mmap: speed only (malloc_tuning.py)
