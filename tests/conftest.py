@@ -19,3 +19,18 @@ def shared_dir() -> Path:
     if not SHARED_DIR.is_dir():
         pytest.skip(f"shared data folder {SHARED_DIR} not found (set CAFTRACK_SHARED to its path)")
     return SHARED_DIR
+
+
+@pytest.fixture
+def stub(monkeypatch):
+    """``caftrack track``'s trackers replaced by ``live_fakes.LiveStub`` (its record and hook reset):
+    the live-source and window tests."""
+    import caftrack.cli.track as track_mod
+
+    from live_fakes import LiveStub
+
+    LiveStub.made = []
+    LiveStub.hook = None
+    monkeypatch.setattr(track_mod, "make_tracker", LiveStub)
+    yield LiveStub
+    LiveStub.hook = None

@@ -24,7 +24,14 @@ from caftrack.io.latest_frame import LatestFrame
 from caftrack.io.results import read_boxes
 from caftrack.io.track_log import read_track_log
 
-from live_fakes import BASE, GatedCapture, LiveStub, MJPEGServer, PacedCapture, frame_number, make_frame
+from live_fakes import (
+    BASE,
+    GatedCapture,
+    MJPEGServer,
+    PacedCapture,
+    frame_number,
+    make_frame,
+)
 
 
 def run(args, capfd):
@@ -38,17 +45,6 @@ def one_line_error(err: str) -> str:
     assert len(lines) == 1, f"expected one stderr line, got {lines!r}"
     assert lines[0].startswith("caftrack: error: ")
     return lines[0]
-
-
-@pytest.fixture
-def stub(monkeypatch):
-    import caftrack.cli.track as track_mod
-
-    LiveStub.made = []
-    LiveStub.hook = None
-    monkeypatch.setattr(track_mod, "make_tracker", LiveStub)
-    yield LiveStub
-    LiveStub.hook = None
 
 
 @pytest.fixture

@@ -25,7 +25,13 @@ from caftrack.cli import main
 from caftrack.io import camera, live_view
 from caftrack.io.results import read_boxes
 
-from live_fakes import BASE, SIZE, GatedCapture, LiveStub, PacedCapture, make_frame
+from live_fakes import (
+    BASE,
+    SIZE,
+    GatedCapture,
+    PacedCapture,
+    make_frame,
+)
 
 ROOT = Path(__file__).resolve().parents[1]
 CLIP = ROOT / "data" / "clips" / "CarDark-100"
@@ -92,17 +98,6 @@ def run(args, capfd):
     code = main([str(a) for a in args])
     out, err = capfd.readouterr()
     return code, out, err
-
-
-@pytest.fixture
-def stub(monkeypatch):
-    import caftrack.cli.track as track_mod
-
-    LiveStub.made = []
-    LiveStub.hook = None
-    monkeypatch.setattr(track_mod, "make_tracker", LiveStub)
-    yield LiveStub
-    LiveStub.hook = None
 
 
 @pytest.fixture

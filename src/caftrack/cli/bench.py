@@ -86,18 +86,8 @@ def bench(root, dataset, subset, trackers, runs, seeds, workers, executor, sched
         "attributes_source": str(attributes),
         "annotations": str(Path(annotations).resolve()) if annotations else None,
     }
-    summary = run_benchmark(
-        sequences, names, runs, seeds=seeds, workers=workers, executor=executor,
-        scheduler=scheduler, progress=not no_progress, meta=meta,
-    )
-    rerun = summary.rerun_line()
-    if rerun:
-        click.echo(rerun, err=True)
-    click.echo(summary.line())
-    if summary.failed:
-        # a CaftrackError: the CLI prints this one line and exits with status 2
-        raise CaftrackError(f"{len(summary.failed)} of {summary.total} jobs failed; "
-                            f"tracebacks in {Path(runs) / 'errors.log'}")
+    _run(run_benchmark(sequences, names, runs, seeds=seeds, workers=workers, executor=executor,
+                       scheduler=scheduler, progress=not no_progress, meta=meta), runs)
 
 
 def _bench_dataset(root, dataset, subset, names, runs, seeds, workers, executor, scheduler, no_progress,
@@ -125,15 +115,8 @@ def _bench_dataset(root, dataset, subset, names, runs, seeds, workers, executor,
     sequences = load_dataset(root, dataset, chosen)
     meta = {"root": str(Path(root).resolve()), "dataset": dataset, "subset": subset,
             "attributes_source": None, "annotations": None}
-    summary = run_benchmark(sequences, names, runs, seeds=seeds, workers=workers, executor=executor,
-                            scheduler=scheduler, progress=not no_progress, meta=meta)
-    rerun = summary.rerun_line()
-    if rerun:
-        click.echo(rerun, err=True)
-    click.echo(summary.line())
-    if summary.failed:
-        raise CaftrackError(f"{len(summary.failed)} of {summary.total} jobs failed; "
-                            f"tracebacks in {Path(runs) / 'errors.log'}")
+    _run(run_benchmark(sequences, names, runs, seeds=seeds, workers=workers, executor=executor,
+                       scheduler=scheduler, progress=not no_progress, meta=meta), runs)
     click.echo(format_scores(dataset, score_run(runs, names, sequences)))
 
 
@@ -148,3 +131,15 @@ def _once(option: str, given: list[str], canonical: list[str]) -> list[str]:
         else:
             seen[c] = g.strip()
     return list(seen)
+
+
+def _run(summary, runs) -> None:
+    """Print a finished run's summary (and what was rerun); failed jobs raise :class:`CaftrackError`
+    (the CLI prints its one line and exits with status 2)."""
+    rerun = summary.rerun_line()
+    if rerun:
+        click.echo(rerun, err=True)
+    click.echo(summary.line())
+    if summary.failed:
+        raise CaftrackError(f"{len(summary.failed)} of {summary.total} jobs failed; "
+                            f"tracebacks in {Path(runs) / 'errors.log'}")
