@@ -1,11 +1,12 @@
-"""The package's import graph: no cycle, and imports flow one way (README "Where things are").
+"""The package's import graph: no cycle, and imports flow one way (docs/architecture.md).
 
-Layers, bottom to top: ``foundation`` (errors, boxes, images, atomic writes, the Tracker
-interface); ``config`` (``tracking/config.py``: every component's settings) and ``state``
-(``patches/warping.py``: the particle state and patch warping) on it; ``classifiers``; the
-offline ``training`` and the ``tracking`` loop on the classifiers; ``baselines``; the
-``registry`` and the ``package`` root (the public API); ``io``; ``bench``; ``cli`` and
-``integrations``. Every import counts, lazy ones inside functions too."""
+One folder, one layer, bottom to top: ``foundation`` (errors, boxes, images, atomic writes, the
+settings machinery, the Tracker interface); ``presets`` (the preset data files); ``patches``
+(the particle state and patch warping) and ``networks`` (NanoTrack, fHOG) on it;
+``classifiers``; the offline ``training`` and the ``tracking`` loop on the classifiers;
+``baselines``; the ``registry`` and the ``package`` root (the public API); ``io``; ``bench``;
+``integrations``; ``cli``. No module is an exception to its folder. Every import counts, lazy
+ones inside functions too."""
 
 from __future__ import annotations
 
@@ -13,8 +14,6 @@ import ast
 from pathlib import Path
 
 SRC = Path(__file__).resolve().parents[1] / "src"
-#: modules of the tracking package that sit below the classifiers (they import no classifier)
-LOW_TRACKING = {"caftrack.tracking.config": "config", "caftrack.patches.warping": "state"}
 
 
 def _graph() -> dict[str, set[str]]:

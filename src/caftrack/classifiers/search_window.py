@@ -101,7 +101,7 @@ class TargetWindows:
         k = math.sqrt(template_area / (self.size0[0] * self.size0[1]))
         self.template = (max(4, int(round(self.size0[0] * k / cell))) * cell,
                          max(4, int(round(self.size0[1] * k / cell))) * cell)
-        self.scale0 = float(state0[2])  # the first state's scale (tracking.warping.SCALE)
+        self.scale0 = float(state0[2])  # the first state's scale (patches.warping.SCALE)
 
     def around(self, center, scale: float) -> "SearchWindow":
         """The window around ``center`` for the target at ``scale`` x its first size."""

@@ -105,7 +105,7 @@ class SiameseConfig(Section):
 
     KEY = "siamese"
     #: the engine of the per-frame search: onnxruntime (the faster here) or cv2 (cv2.dnn, the
-    #: numbers of cv2.TrackerNano to the last bit); classifiers/nanotrack.py has the timings
+    #: numbers of cv2.TrackerNano to the last bit); networks/nanotrack.py has the timings
     runtime: str = setting("onnxruntime", choices=("onnxruntime", "cv2"))
     #: a particle's confidence, read at its centre: "prob" = the foreground probability (softmax,
     #: saturates near 1 over the whole target); "margin" = the logit margin (foreground minus
