@@ -1,7 +1,8 @@
 """The classifiers of CAF's fusion (paper III.B), each behind one interface (:mod:`.base`).
 
 * :mod:`.base`: the :class:`~.base.Classifier` interface (``start``, ``look``, ``score``, ``learn``,
-  ``learn_together``, ``redetect``; its ``sections`` of settings), ``register_classifier``, :class:`~.base.FrameView`, :class:`~.base.Proposal`, :class:`~.base.Refiner`;
+  ``learn_together``, ``redetect``; its ``sections`` of settings), ``register_classifier``,
+  :class:`~.base.FrameView`, :class:`~.base.Proposal`, :class:`~.base.Refiner`;
 * :mod:`.autoencoder`: the paper's two classifiers, ``gray`` and ``gradient`` (encoder of the
   offline-trained auto-encoder + a sigmoid unit), with their features, samples and weights files;
 * :mod:`.correlation_filter` (with :mod:`caftrack.networks.hog`): caf-plus's ``dcf``;
