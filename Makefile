@@ -62,7 +62,7 @@ bench-speed: $(STAMP)
 # this caftrack version) followed by its `caftrack report`. It needs the OTB data of ../shared
 # (SHARED=...) and takes hours on 2 cores (about 800-1100 s per caf-plus main run, about an hour for
 # otb17). Older versions run as their presets (caf-plus-0.2 ... caf-plus-0.8, 0.4's as
-# caf-plus[particles.num_particles=400]), which keep their versions' boxes; the report then names the
+# caf-plus-0.5[particles.num_particles=400]), which keep their versions' boxes; the report then names the
 # tracker by that preset, and bfloat16 presets round as the CPU they run on does.
 # `make reports REPORTS=caf-plus-0.8` (or `make report-caf-plus-0.8`) regenerates one; `make -n reports` prints the commands.
 SHARED   ?= ../shared
@@ -118,7 +118,7 @@ report-caf-plus-epyc: $(STAMP)
 	$(REPORT) $(RUNS)/runs-main4 --out docs/results/caf-plus-epyc $(FUSION4)
 
 report-caf-plus-0.4: $(STAMP)
-	$(BENCH) --subset available --trackers 'caf-plus[particles.num_particles=400],$(PLUSRUN)' --seeds 3 --out $(RUNS)/runs-main5
+	$(BENCH) --subset available --trackers 'caf-plus-0.5[particles.num_particles=400],$(PLUSRUN)' --seeds 3 --out $(RUNS)/runs-main5
 	$(REPORT) $(RUNS)/runs-main5 --out docs/results/caf-plus-0.4 $(FUSION4)
 
 report-caf-plus-0.5: $(STAMP)

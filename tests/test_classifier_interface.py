@@ -98,7 +98,7 @@ def test_a_sixth_classifier_joins_the_fusion(center, tmp_path):
     assert (weights[:, 5] > 0.01).any()  # Eq. (4)-(5) give the prior a share of the fusion
     assert run.mean_iou > 0.8
     header = (tmp_path / "log.csv").read_text().splitlines()[0]
-    assert header.endswith(",weight_dcf,weight_color,weight_siamese,weight_center")
+    assert header.endswith(",weight_dcf,weight_color,weight_siamese,weight_center,present")  # caf-plus answers
     # its scores move the particles: the same seed without it gives other boxes
     five = run_tracker(make_tracker("caf-plus", threads=1), open_source(CLIP), None, max_frames=30, progress=False)
     assert [r.box for r in five.rows] != [r.box for r in run.rows]

@@ -166,3 +166,56 @@ def test_weights_folder_and_gray_only_weights(tmp_path, capfd):
     capfd.readouterr()
     assert main(["track", CLIP, "--frames", "3", "--tracker", "caf", "--weights", str(path)]) == 2
     assert "has no gradient network (it holds: gray)" in capfd.readouterr().err
+
+
+def test_a_whole_section_is_a_dict_of_its_keys_checked_and_kept():
+    """replace(section={...}) with dotted keys of the same section on top keeps the dict's values;
+    an unknown key in it is a one-line ConfigError; a tracker name takes section.field keys only."""
+    cfg = CAFConfig.plus().replace(siamese={"seed_fraction": 0.1}, **{"siamese.overlap": False})
+    assert cfg.siamese.seed_fraction == 0.1 and cfg.siamese.overlap is False
+    with pytest.raises(ConfigError, match="unknown parameter siamese.bogus; valid: siamese.runtime"):
+        CAFConfig(siamese={"bogus": 1})
+    with pytest.raises(ConfigError, match="siamese is a whole settings section; give its keys"):
+        parse("caf-plus[siamese={'bogus':1}]")
+
+
+def test_a_registration_that_does_not_fit_is_refused_and_leaves_nothing():
+    from dataclasses import dataclass
+
+    from caftrack.classifiers.base import Classifier, register_classifier
+    from caftrack.foundation.settings import Section, setting
+
+    @dataclass(frozen=True)
+    class Clash(Section):
+        KEY = "recovery"  # the loop's
+        x: float = setting(1.0, 0.0, 2.0)
+
+    @dataclass(frozen=True)
+    class Twin(Section):
+        KEY = "siamese"  # another classifier's, declared differently
+        x: float = setting(1.0, 0.0, 2.0)
+
+    class A(Classifier):
+        sections = (Clash,)
+
+    class B(Classifier):
+        sections = (Twin,)
+
+    class C(Classifier):
+        shared = ("recovry",)
+
+    for cls, needle in ((A, "a section of the tracking loop"), (B, "two classes declare settings section 'siamese'"),
+                        (C, "names shared section 'recovry'")):
+        with pytest.raises(ConfigError, match=needle):
+            register_classifier("toy", cls)
+        assert "toy" not in CLASSIFIERS
+    assert CAFConfig.plus().siamese.box_size  # every config still made
+
+
+def test_a_classifiers_settings_copy_and_pickle():
+    import copy
+    import pickle
+
+    handed = CAFConfig.plus().settings_for(CLASSIFIERS["siamese"])
+    for twin in (copy.deepcopy(handed), pickle.loads(pickle.dumps(handed))):
+        assert twin.keys() == ("siamese", "recovery", "motion") and twin.siamese == handed.siamese

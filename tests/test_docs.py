@@ -10,7 +10,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 #: pages other work is writing (docs/index.md links them ahead)
-PLANNED = {"docs/datasets", "docs/live-tracking.md"}
+PLANNED: set[str] = set()
 #: a path as the docs write one: docs/ then name characters, up to a space, quote or bracket
 CITED = re.compile(r"(?<![\w/.-])docs/[\w./{},-]*[\w/}]")
 

@@ -20,7 +20,7 @@ import pytest
 from caftrack import CAFConfig, CAFTracker
 from caftrack.bench.datasets import load_folder_sequence, load_otb_sequence
 from caftrack.foundation.boxes import iou_many
-from caftrack.foundation.cpu import bfloat16_is_native, cpu_flags, resolve_precision
+from caftrack.foundation.cpu import bfloat16_is_native, cpu_flags
 from caftrack.presets import presets, settings
 from caftrack.registry import ENTRIES, make_tracker, parse
 
@@ -72,9 +72,16 @@ def test_the_registry_tracker_name_and_config_read_the_preset_files(name):
     tracker = make_tracker(name)
     assert tracker.name == name and tracker.config == cfg
     assert CAFTracker(cfg).name == name  # one naming rule: a config names itself as the registry does
+
+
+def test_one_naming_rule_for_variants():
+    """A config that is no preset is named after the preset it differs from least, with the keys
+    that differ, as the registry names the variant (0.9 named both ``caf-plus``, or ``caf-custom``)."""
     variant = "caf-plus[particles.num_particles=400]"
     assert CAFTracker(CAFConfig.plus(particles__num_particles=400)).name == make_tracker(variant).name == variant
     assert parse("caf[motion.velocity=0.5]").name == CAFTracker(CAFConfig().replace(motion__velocity=0.5)).name
+    old = CAFConfig.preset("caf-plus-0.8", autoencoder__precision="float32")
+    assert CAFTracker(old).name == "caf-plus-0.8[autoencoder.precision=float32]"
 
 
 #: the CPU the fixtures of presets with Siamese (onnxruntime) or bfloat16 arithmetic were recorded
@@ -86,12 +93,11 @@ def _exact_here(name: str) -> bool:
     """Whether this CPU does ``name``'s arithmetic as the recording's did: PyTorch and NumPy on one
     thread round alike on every x86 width (caf and caf-plus-0.1); with the Siamese network (and
     bfloat16 products) the recording's vector width and units are needed."""
-    cfg = CAFConfig.preset(name)
-    if "siamese" not in cfg.classifiers and resolve_precision(cfg.autoencoder.precision) == "float32" \
-            and resolve_precision(cfg.autoencoder.tune_precision) == "float32":
+    a = CAFConfig.preset(name).autoencoder
+    if "siamese" not in CAFConfig.preset(name).classifiers and a.precision == a.tune_precision == "float32":
         return True
-    a = cfg.autoencoder
-    bf16 = "bfloat16" in (resolve_precision(a.precision), resolve_precision(a.tune_precision))
+    # "auto" was bfloat16 where the fixtures were recorded: the same boxes need the units in use
+    bf16 = any(p != "float32" for p in (a.precision, a.tune_precision))
     return "avx512f" in cpu_flags() and (not bf16 or bfloat16_is_native())
 
 

@@ -7,7 +7,7 @@ in brackets, the way pytracking's parameter files and run ids make variants with
     caf-average / caf-gray / caf-gradient
                                      its ablations (fixed 0.5/0.5; one network only)
     caf-plus                         the robust preset, CAFConfig.plus() (docs/caf-plus.md)
-    caf-plus-0.8, ..., caf-plus-0.1  the presets of earlier releases, each runnable as it shipped
+    caf-plus-0.9, ..., caf-plus-0.1  the presets of earlier releases, each runnable as it shipped
     caf-plus[motion.velocity=0,dcf.seed_fraction=0.2]
     caf[particles.num_particles=600] any CAFConfig key (section.field), values as Python literals
     opencv-csrt, opencv-kcf, ...     the OpenCV baselines (caftrack.baselines.opencv)
@@ -189,6 +189,12 @@ def parse(name: str) -> TrackerSpec:
             raise ConfigError(f"tracker {text!r}: only CAF trackers take parameter overrides")
         if "seed" in overrides or "threads" in overrides:
             raise ConfigError(f"tracker {text!r}: seed and threads are set by the run, not the variant")
+        from .tracking.config import section_classes
+
+        whole = [k for k in overrides if k in section_classes()]
+        if whole:  # a name must say each value: section.field keys only
+            raise ConfigError(f"tracker {text!r}: {whole[0]} is a whole settings section; give its keys "
+                              f"({whole[0]}.<field>=value)")
         cfg = spec.config()  # validate names and values now, not inside a worker
         # canonical values: as the config holds them (velocity=0 and velocity=0.0 are one variant)
         spec = TrackerSpec(base, tuple((k, cfg.value(k)) for k, _ in spec.overrides))

@@ -182,6 +182,10 @@ class PresentRecorder(Tracker):
     def classifier_names(self) -> tuple[str, ...]:  # type: ignore[override]
         return tuple(self._tracker.classifier_names)
 
+    @property
+    def reports_presence(self) -> bool:  # type: ignore[override]
+        return bool(getattr(self._tracker, "reports_presence", False))
+
     def init(self, frame, box) -> None:
         self.answers.clear()
         self._tracker.init(frame, box)

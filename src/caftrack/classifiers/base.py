@@ -55,11 +55,11 @@ class Settings:
         object.__setattr__(self, "_sections", dict(sections))
 
     def __getattr__(self, key: str) -> Any:
-        try:
-            return self.__dict__["_sections"][key]
-        except KeyError:
+        sections = self.__dict__.get("_sections", {})
+        if key.startswith("__") or key not in sections:  # dunders: copy and pickle find none here
             raise AttributeError(f"settings section {key!r} was not handed to this classifier (its sections: "
-                                 f"{', '.join(self.__dict__['_sections'])}; name it in `shared`)") from None
+                                 f"{', '.join(sections)}; name it in `shared`)")
+        return sections[key]
 
     def __setattr__(self, key: str, value: Any) -> None:
         raise AttributeError("a classifier's settings are read-only")
@@ -277,21 +277,59 @@ def _resolve(target: Any, base: type | None, what: str) -> Any:
     return target
 
 
+#: the section keys of the tracking loop (``particles``, ``motion``, ``fusion``, ``update``,
+#: ``recovery``), reserved by :mod:`caftrack.tracking.config` when it is imported: a classifier may
+#: read them (``shared``) but not declare them
+LOOP_KEYS: set[str] = set()
+
+
+def reserve_loop_sections(keys) -> None:
+    """Record the tracking loop's section keys (:data:`LOOP_KEYS`); called by the tracking config."""
+    LOOP_KEYS.update(keys)
+
+
+def _register(table: dict[str, Any], name: str, target: Any) -> None:
+    """Put ``target`` in ``table`` as ``name`` if its sections and ``shared`` keys fit with every
+    other registered class's and the loop's; else :class:`ConfigError` and nothing registered."""
+    own = [s.KEY for s in getattr(target, "sections", ())]
+    taken = [k for k in own if k in LOOP_KEYS]
+    if taken:
+        raise ConfigError(f"{name!r} declares settings section {taken[0]!r}, a section of the tracking loop")
+    declared = {s.KEY for owner in (*CLASSIFIERS.values(), *REFINERS.values()) for s in owner.sections} | set(own)
+    unknown = [k for k in getattr(target, "shared", ()) if k not in LOOP_KEYS | declared]
+    if LOOP_KEYS and unknown:
+        raise ConfigError(f"{name!r} names shared section {unknown[0]!r}; sections: "
+                          f"{', '.join(sorted(LOOP_KEYS | declared))}")
+    previous = table.get(name)
+    table[name] = target
+    try:
+        section_classes()
+    except ConfigError:
+        if previous is None:
+            del table[name]
+        else:
+            table[name] = previous
+        raise
+
+
 def register_classifier(name: str, target: type[Classifier] | str) -> None:
     """Make classifier ``name`` available to ``CAFConfig.classifiers``: ``target`` is the
     :class:`Classifier` subclass (or ``"module:Class"``); its :attr:`~Classifier.sections` become
-    settings sections of every ``CAFConfig`` made from now on."""
+    settings sections of every ``CAFConfig`` made from now on. A section key another class
+    declares differently, a loop section's key, or a ``shared`` key that names no section raises
+    :class:`ConfigError` and registers nothing."""
     if not isinstance(name, str) or not name.isidentifier():
         raise ConfigError(f"a classifier name must be an identifier, got {name!r}")
-    CLASSIFIERS[name] = _resolve(target, Classifier, f"classifier {name!r}")
+    _register(CLASSIFIERS, name, _resolve(target, Classifier, f"classifier {name!r}"))
 
 
 def register_refiner(name: str, target: Any) -> None:
     """Make refiner ``name`` part of every tracker: ``target`` has ``sections`` and a
-    ``build(settings)`` classmethod returning a :class:`Refiner` or None (off)."""
+    ``build(settings)`` classmethod returning a :class:`Refiner` or None (off); checked as
+    :func:`register_classifier`'s."""
     if not isinstance(name, str) or not name.isidentifier():
         raise ConfigError(f"a refiner name must be an identifier, got {name!r}")
-    REFINERS[name] = _resolve(target, None, f"refiner {name!r}")
+    _register(REFINERS, name, _resolve(target, None, f"refiner {name!r}"))
 
 
 def section_classes() -> dict[str, type[Section]]:

@@ -9,7 +9,7 @@ every config knows their sections. Adding one of your own is the same single cal
 from __future__ import annotations
 
 from .autoencoder.classifier import AutoencoderClassifier
-from .base import CLASSIFIERS, REFINERS, register_classifier, register_refiner, section_classes
+from .base import CLASSIFIERS, REFINERS, register_classifier, register_refiner, reserve_loop_sections, section_classes
 from .color_model import ColorClassifier
 from .correlation_filter import CorrelationFilterClassifier
 from .scale_filter import ScaleEstimator
@@ -25,4 +25,5 @@ register_classifier("siamese", SiameseClassifier)
 # caf-plus's DSST scale filter, a refiner of the estimate (off unless scale.enabled)
 register_refiner("scale", ScaleEstimator)
 
-__all__ = ["CLASSIFIERS", "REFINERS", "register_classifier", "register_refiner", "section_classes"]
+__all__ = ["CLASSIFIERS", "REFINERS", "register_classifier", "register_refiner", "reserve_loop_sections",
+           "section_classes"]

@@ -125,7 +125,11 @@ class CaptureSource(FrameSource):
         if not ok or frame is None:
             cap.release()
             raise FrameError(f"{self.display} was opened but gives no frames")
-        self._first = as_frame(frame, self.display)
+        try:
+            self._first = as_frame(frame, self.display)
+        except BaseException:
+            cap.release()
+            raise
         self._pinned: np.ndarray | None = None
         self._stopping = threading.Event()
         self._slot = LatestFrame()

@@ -37,7 +37,7 @@ import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable, Sequence
+from typing import Callable, Iterator, Sequence
 
 import numpy as np
 
@@ -234,10 +234,12 @@ def run_tracker(
     answers = bool(getattr(tracker, "reports_presence", False))  # the log's present column
     outputs = _open_outputs(results_path, log_path, names, live, answers)
     video = None
+    reader: Iterator[np.ndarray] | None = None
     interrupted = False
     total: int | None = None
     try:
-        frames = iter(source)
+        reader = iter(source)
+        frames = reader
         if max_frames is not None:
             frames = itertools.islice(frames, min(int(max_frames), sys.maxsize))  # any count is "all" beyond
         try:
@@ -308,6 +310,9 @@ def run_tracker(
             bar.close()
             result.wall_seconds = time.perf_counter() - t_start
     finally:
+        close = getattr(reader, "close", None)  # the source's generator: ends a camera's grabber
+        if close is not None:
+            close()
         failures = []
         kept: list[str] = []  # interrupted: an existing target is kept, the run's lines stay in the partial file
         if video is not None:

@@ -212,6 +212,9 @@ LOOP_SECTIONS: tuple[type[Section], ...] = (ParticleFilterConfig, MotionConfig, 
                                             RecoveryConfig)
 
 
+catalog.reserve_loop_sections(c.KEY for c in LOOP_SECTIONS)
+
+
 def section_classes() -> dict[str, type[Section]]:
     """Every section a :class:`CAFConfig` holds now, key -> class: the loop's, then the registered
     classifiers' and refiners' (a classifier registered later adds its own)."""
@@ -255,7 +258,7 @@ class CAFConfig:
             if value is None:
                 value = cls()
             elif isinstance(value, dict):
-                value = cls(**value)
+                value = cls().replace(**value)  # an unknown key: one line naming it
             if not isinstance(value, cls):
                 raise ConfigError(f"{key} takes a {cls.__name__} (or dotted keys such as {key}."
                                   f"{fields(cls)[0].name}=...), got {value!r}")
@@ -340,6 +343,10 @@ class CAFConfig:
         """What a classifier or refiner class ``owner`` is handed: its ``sections`` and the loop's
         sections it names in ``shared``, nothing else (:class:`~caftrack.classifiers.base.Settings`)."""
         keys = [s.KEY for s in owner.sections] + list(getattr(owner, "shared", ()))
+        missing = [k for k in keys if k not in self._sections]
+        if missing:
+            raise ConfigError(f"{getattr(owner, '__name__', owner)} names settings section {missing[0]!r}, which no "
+                              f"config has (sections: {', '.join(self._sections)})")
         return Settings({k: self._sections[k] for k in keys})
 
     def replace(self, **changes: Any) -> "CAFConfig":
@@ -370,7 +377,9 @@ class CAFConfig:
         values.update(top)
         for section, items in nested.items():
             base = values.get(section)
-            if not isinstance(base, known[section]):
+            if isinstance(base, dict):  # a whole section as a dict, then dotted keys on top of it
+                base = known[section]().replace(**base)
+            elif not isinstance(base, known[section]):
                 base = self._sections.get(section) or known[section]()
             values[section] = base.replace(**items)
         return CAFConfig(**values)
