@@ -204,22 +204,29 @@ def test_track_show_select_takes_the_box_drawn_with_the_mouse(xdisplay, monkeypa
     stub.hook = lambda k: cap.release_up_to(k + 3)
     seen_rectangle: list[np.ndarray] = []
 
+    failed: list[BaseException] = []
+
     def user():
-        x0, y0 = _window_geometry()
-        _wait_for(xdisplay, _hint_shown(x0, y0), "the selection hint")
-        xdotool("mousemove", "--sync", str(x0 + 40), str(y0 + 30), "mousedown", "1",
-                "mousemove", "--sync", str(x0 + 70), str(y0 + 60),
-                "mousemove", "--sync", str(x0 + 100), str(y0 + 80), "mouseup", "1")
-        # the box being drawn, in yellow, on its top edge
-        seen_rectangle.append(_wait_for(xdisplay, lambda s: tuple(s[y0 + 30, x0 + 70]) == (255, 255, 0),
-                                        "the yellow selection box"))
-        xdotool("key", "Return")
+        try:
+            x0, y0 = _window_geometry()
+            _wait_for(xdisplay, _hint_shown(x0, y0), "the selection hint")
+            xdotool("mousemove", "--sync", str(x0 + 40), str(y0 + 30), "mousedown", "1",
+                    "mousemove", "--sync", str(x0 + 70), str(y0 + 60),
+                    "mousemove", "--sync", str(x0 + 100), str(y0 + 80), "mouseup", "1")
+            # the box being drawn, in yellow, on its top edge
+            seen_rectangle.append(_wait_for(xdisplay, lambda s: tuple(s[y0 + 30, x0 + 70]) == (255, 255, 0),
+                                            "the yellow selection box"))
+            xdotool("key", "Return")
+        except BaseException as exc:  # the run must end: cancel the selection, then fail with the reason
+            failed.append(exc)
+            xdotool("search", "--name", f"^{TITLE}$", "key", "--window", "%1", "Escape")
 
     t = threading.Thread(target=user, daemon=True)
     t.start()
     out = tmp_path / "r.txt"
     code, stdout, err = run(["track", "0", "--select", "--show", "--out", out], capfd)
     t.join(60)
+    assert not failed, failed
     assert code == 0, err
     assert seen_rectangle, "the user thread did not finish"
     assert "selected box (0-based): 40,30,60,50" in err
@@ -233,9 +240,13 @@ def test_select_cancelled_with_escape_writes_nothing(xdisplay, monkeypatch, tmp_
     use_camera(monkeypatch, PacedCapture(n=100))
 
     def user():
-        x0, y0 = _window_geometry()
-        _wait_for(xdisplay, _hint_shown(x0, y0), "the selection hint")
-        xdotool("mousemove", "--sync", str(x0 + 20), str(y0 + 20), "key", "Escape")
+        try:
+            x0, y0 = _window_geometry()
+            _wait_for(xdisplay, _hint_shown(x0, y0), "the selection hint")
+            xdotool("mousemove", "--sync", str(x0 + 20), str(y0 + 20), "key", "Escape")
+        except BaseException:  # the run must end: Escape to the window itself
+            xdotool("search", "--name", f"^{TITLE}$", "key", "--window", "%1", "Escape")
+            raise
 
     t = threading.Thread(target=user, daemon=True)
     t.start()
