@@ -48,21 +48,28 @@ def read_boxes(path: str | os.PathLike) -> np.ndarray:
     raises :class:`AnnotationError` naming the file and line number.
     """
     path = Path(path)
+    rows = [_parse_line(path, lineno, line) for lineno, line in enumerate(_lines(path, "box"), start=1)]
+    return np.asarray(rows, dtype=float).reshape(-1, 4)
+
+
+def _lines(path: Path, what: str) -> list[str]:
+    """The lines of the ``what`` file ``path`` (a UTF-8 BOM and CRLF accepted), trailing empty lines
+    dropped; a missing or unreadable file, or an empty line before the last, raises
+    :class:`AnnotationError` naming the file (and the line)."""
     try:
         text = path.read_text(encoding="utf-8-sig")
     except FileNotFoundError:
-        raise AnnotationError(f"{path}: box file not found") from None
+        raise AnnotationError(f"{path}: {what} file not found") from None
     except (OSError, UnicodeDecodeError) as exc:
-        raise AnnotationError(f"{path}: cannot read box file ({exc.__class__.__name__})") from None
+        raise AnnotationError(f"{path}: cannot read {what} file ({exc.__class__.__name__})") from None
     lines = text.splitlines()
     while lines and not lines[-1].strip():
         lines.pop()
-    rows = []
     for lineno, line in enumerate(lines, start=1):
         if not line.strip():
-            raise AnnotationError(f"{path}: line {lineno}: empty line before the last box")
-        rows.append(_parse_line(path, lineno, line))
-    return np.asarray(rows, dtype=float).reshape(-1, 4)
+            raise AnnotationError(f"{path}: line {lineno}: empty line before the last "
+                                  f"{'box' if what == 'box' else 'value'}")
+    return lines
 
 
 def _fmt(v: float) -> str:
@@ -136,19 +143,7 @@ def write_confidence(path: str | os.PathLike, confidence) -> None:
 
 
 def _read_values(path: Path, what: str) -> list[str]:
-    try:
-        text = path.read_text(encoding="utf-8-sig")
-    except FileNotFoundError:
-        raise AnnotationError(f"{path}: {what} file not found") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise AnnotationError(f"{path}: cannot read {what} file ({exc.__class__.__name__})") from None
-    lines = text.splitlines()
-    while lines and not lines[-1].strip():
-        lines.pop()
-    for lineno, line in enumerate(lines, start=1):
-        if not line.strip():
-            raise AnnotationError(f"{path}: line {lineno}: empty line before the last value")
-    return [line.strip() for line in lines]
+    return [line.strip() for line in _lines(path, what)]
 
 
 def read_present(path: str | os.PathLike, n_frames: int | None = None) -> np.ndarray:
