@@ -15,10 +15,13 @@ in brackets, the way pytracking's parameter files and run ids make variants with
     nanotrack                        the same tracker run by caftrack (caftrack.baselines.nanotrack)
 
 The CAF entries are the preset files of :mod:`caftrack.presets` (one TOML file each, a diff over
-its parent); the OpenCV and NanoTrack entries are the baselines. **One naming rule**: a CAF
-tracker's name is the preset's, with the keys that differ from it in brackets; a
-:class:`~caftrack.tracking.tracker.CAFTracker` built from a config names itself by the same rule
-(:func:`caftrack.tracking.tracker.tracker_name`: the preset it differs from least).
+its parent); the OpenCV and NanoTrack entries are the baselines. A CAF variant's name is the
+preset it was typed against, with the overridden keys in brackets; a
+:class:`~caftrack.tracking.tracker.CAFTracker` built from a config alone names itself after the
+preset it differs from least, with the differing keys written the same way
+(:func:`caftrack.tracking.tracker.tracker_name`), so ``caf-plus[particles.num_particles=400]`` is
+one name either way; a variant typed against an older preset that it equals or is nearer to
+(``caf-plus-0.9[recovery.absent_below=0.13]``) keeps its typed name here.
 
 :func:`parse` turns a name into a :class:`TrackerSpec` whose :attr:`~TrackerSpec.name` is
 canonical (overrides sorted, values normalised), so that ``bench`` resumes the same folder
@@ -91,7 +94,7 @@ class TrackerSpec:
         """Canonical name: ``base`` or ``base[k1=v1,k2=v2]`` with keys sorted."""
         if not self.overrides:
             return self.base
-        return f"{self.base}[{','.join(f'{k}={_format(v)}' for k, v in self.overrides)}]"
+        return f"{self.base}[{','.join(f'{k}={presets.format_value(v)}' for k, v in self.overrides)}]"
 
     def config(self, seed: int = 0, threads: int | None = None):
         """The :class:`~caftrack.tracking.config.CAFConfig` of a CAF spec (validated)."""
@@ -103,16 +106,6 @@ class TrackerSpec:
         if threads is not None:
             changes["threads"] = int(threads)
         return CAFConfig().replace(**changes)
-
-
-def _format(v: Any) -> str:
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, tuple):
-        return "(" + ",".join(_format(x) for x in v) + ")"
-    if isinstance(v, str):
-        return v
-    return repr(v)
 
 
 def _value(text: str) -> Any:

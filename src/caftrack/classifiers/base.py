@@ -53,6 +53,7 @@ class Settings:
 
     def __init__(self, sections: Mapping[str, Section]):
         object.__setattr__(self, "_sections", dict(sections))
+        self.__dict__.update(sections)  # plain attribute reads on the per-frame path
 
     def __getattr__(self, key: str) -> Any:
         sections = self.__dict__.get("_sections", {})
@@ -244,17 +245,6 @@ class Classifier:
         return box
 
 
-class RefinerClass:
-    """What a registered refiner class provides (:func:`register_refiner`): its ``sections`` and
-    ``build(settings)``, the refiner for one target or None when its settings turn it off."""
-
-    sections: tuple[type[Section], ...] = ()
-
-    @classmethod
-    def build(cls, settings: Settings) -> Refiner | None:  # pragma: no cover - protocol
-        raise NotImplementedError
-
-
 #: the classifiers a tracker can fuse: name -> the :class:`Classifier` subclass
 CLASSIFIERS: dict[str, type[Classifier]] = {}
 #: the refiners of the estimate the tracker builds for every target (``build`` says whether):
@@ -284,22 +274,33 @@ LOOP_KEYS: set[str] = set()
 
 
 def reserve_loop_sections(keys) -> None:
-    """Record the tracking loop's section keys (:data:`LOOP_KEYS`); called by the tracking config."""
+    """Record the tracking loop's section keys (:data:`LOOP_KEYS`); called by the tracking config
+    once it has imported the built-in classifiers, whose registrations are checked now against them
+    (a registration made before this is checked here, one made after in :func:`_register`)."""
     LOOP_KEYS.update(keys)
+    for name, owner in (*CLASSIFIERS.items(), *REFINERS.items()):
+        _check_keys(name, owner)
 
 
-def _register(table: dict[str, Any], name: str, target: Any) -> None:
-    """Put ``target`` in ``table`` as ``name`` if its sections and ``shared`` keys fit with every
-    other registered class's and the loop's; else :class:`ConfigError` and nothing registered."""
+def _check_keys(name: str, target: Any) -> None:
+    """:class:`ConfigError` if ``target`` declares a loop section's key or names a ``shared`` key
+    that is neither a loop section nor a registered one."""
     own = [s.KEY for s in getattr(target, "sections", ())]
     taken = [k for k in own if k in LOOP_KEYS]
     if taken:
         raise ConfigError(f"{name!r} declares settings section {taken[0]!r}, a section of the tracking loop")
     declared = {s.KEY for owner in (*CLASSIFIERS.values(), *REFINERS.values()) for s in owner.sections} | set(own)
     unknown = [k for k in getattr(target, "shared", ()) if k not in LOOP_KEYS | declared]
-    if LOOP_KEYS and unknown:
+    if unknown:
         raise ConfigError(f"{name!r} names shared section {unknown[0]!r}; sections: "
                           f"{', '.join(sorted(LOOP_KEYS | declared))}")
+
+
+def _register(table: dict[str, Any], name: str, target: Any) -> None:
+    """Put ``target`` in ``table`` as ``name`` if its sections and ``shared`` keys fit with every
+    other registered class's and the loop's; else :class:`ConfigError` and nothing registered."""
+    if LOOP_KEYS:
+        _check_keys(name, target)
     previous = table.get(name)
     table[name] = target
     try:

@@ -44,6 +44,16 @@ class Preset:
     diff: dict[str, Any]
 
 
+def format_value(value: Any) -> str:
+    """A setting's value as a tracker name writes it: ``true`` / ``false``, tuples in parentheses
+    without spaces, strings bare, numbers by ``repr`` (``caf-plus[fusion.cascade=(gray,gradient)]``)."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, tuple):
+        return "(" + ",".join(format_value(v) for v in value) + ")"
+    return value if isinstance(value, str) else repr(value)
+
+
 def _tuples(value: Any) -> Any:
     return tuple(_tuples(v) for v in value) if isinstance(value, list) else value
 
@@ -97,4 +107,4 @@ def settings(name: str) -> dict[str, Any]:
     return out
 
 
-__all__ = ["Preset", "presets", "settings"]
+__all__ = ["Preset", "format_value", "presets", "settings"]

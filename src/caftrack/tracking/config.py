@@ -218,11 +218,8 @@ catalog.reserve_loop_sections(c.KEY for c in LOOP_SECTIONS)
 def section_classes() -> dict[str, type[Section]]:
     """Every section a :class:`CAFConfig` holds now, key -> class: the loop's, then the registered
     classifiers' and refiners' (a classifier registered later adds its own)."""
-    out = {c.KEY: c for c in LOOP_SECTIONS}
-    for key, cls in catalog.section_classes().items():
-        if out.setdefault(key, cls) is not cls:
-            raise ConfigError(f"settings section {key!r} is declared twice ({out[key].__name__}, {cls.__name__})")
-    return out
+    # no registered key is a loop key: reserve_loop_sections and register_classifier refuse it
+    return {**{c.KEY: c for c in LOOP_SECTIONS}, **catalog.section_classes()}
 
 
 #: the top-level keys besides the sections
@@ -392,7 +389,7 @@ class CAFConfig:
     @classmethod
     def plus(cls, **changes: Any) -> "CAFConfig":
         """The ``caf-plus`` preset (``presets/caf-plus.toml``), with ``changes`` applied."""
-        return cls().replace(**{**presets.settings("caf-plus"), **changes})
+        return cls.preset("caf-plus", **changes)
 
     @classmethod
     def preset(cls, name: str, **changes: Any) -> "CAFConfig":

@@ -23,7 +23,6 @@ same order as before caf-plus existed (its boxes on the bundled clip are a test 
 from __future__ import annotations
 
 import time
-from typing import Any
 
 import numpy as np
 import torch
@@ -48,32 +47,27 @@ def classifier_class(name: str) -> type[Classifier]:
     return CLASSIFIERS[name]
 
 
-def _format(value: Any) -> str:
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, tuple):
-        return "(" + ",".join(_format(v) for v in value) + ")"
-    return value if isinstance(value, str) else repr(value)
-
-
 def tracker_name(cfg: CAFConfig) -> str:
-    """The name of ``cfg`` by the registry's one rule (:mod:`caftrack.registry`): the preset it
-    equals (``caf``, ``caf-plus``, ``caf-plus-0.8``, ...), else the preset it differs from in the
-    fewest keys (the earlier listed on a tie) with those keys as overrides,
-    ``caf-plus[particles.num_particles=400]``. Seed, threads and the weights file are not part of
-    a name."""
+    """The name a config gives itself (:attr:`CAFTracker.name`): the preset it equals (``caf``,
+    ``caf-plus``, ``caf-plus-0.8``, ...), else the preset it differs from in the fewest keys (the
+    earlier listed on a tie) with those keys as overrides, ``caf-plus[particles.num_particles=400]``,
+    written as the registry writes a variant. Seed, threads and the weights file are not part of a
+    name. A variant typed against another preset that it also equals or is nearer to keeps its typed
+    name in the registry (:func:`caftrack.registry.make_tracker`):
+    ``caf-plus-0.9[recovery.absent_below=0.13]`` is named ``caf-plus`` here."""
     norm = cfg.replace(**{"seed": 0, "threads": None, "autoencoder.weights": None})
     best: tuple[int, str, list[str]] | None = None
+    keys = _keys()
     for name in presets.presets():
         preset = CAFConfig.preset(name)
         if norm == preset:
             return name
-        diff = [key for key in _keys() if norm.value(key) != preset.value(key)]
+        diff = [key for key in keys if norm.value(key) != preset.value(key)]
         if best is None or len(diff) < best[0]:
             best = (len(diff), name, diff)
     assert best is not None
     _, name, diff = best
-    return f"{name}[{','.join(f'{k}={_format(norm.value(k))}' for k in sorted(diff))}]"
+    return f"{name}[{','.join(f'{k}={presets.format_value(norm.value(k))}' for k in sorted(diff))}]"
 
 
 def _keys() -> tuple[str, ...]:
@@ -128,6 +122,11 @@ class CAFTracker(Tracker):
         self._cascaded = [i for i in self._running if self.classifier_names[i] in cascaded]
         self._ranking = [i for i in self._running if i not in self._cascaded]
         self._signal = self.classifier_names.index(signal) if signal else None
+        # the running classifiers by class, in the order the classes first appear (learn_together)
+        groups: dict[type[Classifier], list[int]] = {}
+        for i in self._running:
+            groups.setdefault(self._classes[i], []).append(i)
+        self._groups = list(groups.items())
         self._frame_shape: tuple[int, int] | None = None
 
     def settings_in_force(self) -> dict[str, str]:
@@ -160,7 +159,7 @@ class CAFTracker(Tracker):
                              for name, cls in zip(self.classifier_names, self._classes)]
         for i in self._running:
             self._classifiers[i].start(view, box)
-        self._learn_together([self._classifiers[i] for i in self._running])
+        self._learn_together()
         # refiners of the estimate: a classifier's own (the Siamese network's box size), then the
         # registered ones their settings turn on (the DSST scale filter)
         self._refiners: list[Refiner] = [c.refiner for c in self._classifiers if c.refiner is not None]
@@ -278,20 +277,16 @@ class CAFTracker(Tracker):
         updated = False
         for c in running:
             updated = c.learn(view, estimate, step) or updated
-        self._learn_together(running)
+        self._learn_together()
         for r in self._refiners:
             r.learn(view, estimate)
         return updated
 
-    @staticmethod
-    def _learn_together(running: list[Classifier]) -> None:
+    def _learn_together(self) -> None:
         """Each class's :meth:`~caftrack.classifiers.base.Classifier.learn_together` over its running
         classifiers, in the order the classes first appear."""
-        groups: dict[type[Classifier], list[Classifier]] = {}
-        for c in running:
-            groups.setdefault(type(c), []).append(c)
-        for cls, members in groups.items():
-            cls.learn_together(members)
+        for cls, members in self._groups:
+            cls.learn_together([self._classifiers[i] for i in members])
 
 
 __all__ = ["CAFTracker", "CAFConfig", "classifier_class", "tracker_name"]

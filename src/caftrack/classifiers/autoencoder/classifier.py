@@ -241,8 +241,7 @@ class AutoencoderClassifier(Classifier):
                       "autoencoder.precision=auto and tune_precision=auto choose float32")
         return AutoencoderResources(Autoencoders(a.weights, tuple(names)), JointTuning(tuple(names)))
 
-    def _fine_tune(self, positives: torch.Tensor, negatives: torch.Tensor, iterations: int, lr: float,
-                   frozen: int = 0) -> None:
+    def _fine_tune(self, positives: torch.Tensor, negatives: torch.Tensor, iterations: int, lr: float) -> None:
         assert self.net is not None
         patches = torch.cat([positives, negatives])
         labels = torch.cat([torch.ones(len(positives)), torch.zeros(len(negatives))])
@@ -250,9 +249,9 @@ class AutoencoderClassifier(Classifier):
         x = channel_features(patches, self.channel)
         if s.tune_solver == "joint":  # with the other auto-encoder classifier's, once it has asked too
             self.resources.tuning.submit(self.channel, self.net, x, labels, iterations, lr, s.weight_decay,
-                                         self.tune_precision == "bfloat16", frozen)
+                                         self.tune_precision == "bfloat16", 0)
             return
-        self.net.fine_tune(x, labels, iterations, lr, s.weight_decay, precision=self.tune_precision, frozen=frozen,
+        self.net.fine_tune(x, labels, iterations, lr, s.weight_decay, precision=self.tune_precision,
                            solver=s.tune_solver)
 
     def start(self, view, box):
@@ -293,9 +292,10 @@ class AutoencoderClassifier(Classifier):
     @classmethod
     def learn_together(cls, members):
         """``autoencoder.tune_solver = "joint"``: the fine-tunings the members queued on this frame
-        (:meth:`start`, :meth:`learn`) run now, the gray and gradient networks' in one batched pass
-        (:class:`~caftrack.classifiers.autoencoder.joint_descent.JointTuning`); with the other
-        solvers each fine-tuned on its own already."""
-        queues = {id(m.resources.tuning): m.resources.tuning for m in members if m.resources is not None}
-        for queue in queues.values():
-            queue.flush()
+        (:meth:`start`, :meth:`learn`) and not yet run are run now, the gray and gradient networks' in
+        one batched pass (:class:`~caftrack.classifiers.autoencoder.joint_descent.JointTuning`, which
+        runs the batch by itself once every running channel has asked: this flushes a lone request);
+        with the other solvers each fine-tuned on its own already. The members share one tracker's
+        resources, so one queue."""
+        if members and members[0].resources is not None:
+            members[0].resources.tuning.flush()
