@@ -124,7 +124,6 @@ def test_runner_writes_present_files_for_a_tracker_that_answers(tmp_path, monkey
         """The ground truth's box, absent on frames 5-8."""
 
         name = "oracle"
-        reports_presence = True
 
         def init(self, frame, box):
             self.i = 0
@@ -141,11 +140,6 @@ def test_runner_writes_present_files_for_a_tracker_that_answers(tmp_path, monkey
     folder = tmp_path / "runs" / TRACKER
     assert (folder / "car1.present.txt").read_text() == "1\n1\n1\n1\n0\n0\n0\n0\n"
     assert read_confidence(folder / "car1.confidence.txt")[1] == 0.5
-    # the runner's wrapper passes reports_presence on (a CAF job's per-frame log then has its column)
-    from caftrack.bench.runner import PresentRecorder
-
-    assert PresentRecorder(Oracle()).reports_presence is True
-    assert PresentRecorder(Tracker()).reports_presence is False
     scores = score_tracker(tmp_path / "runs", TRACKER, seqs)
     # absent answers at frames 5-8 (indices 4-7); absent truth at indices 3, 4 -> 1 right of 4, 1 of 2 found
     assert scores["absent Pr"] == pytest.approx(0.25) and scores["absent Re"] == pytest.approx(0.5)
@@ -201,10 +195,12 @@ def test_bench_subset_available_scores_a_uav123_folder_by_uav123s_rule(tmp_path,
     assert auc == pytest.approx(uav, abs=5e-4)
 
 
-def test_bench_subset_names_an_unknown_sequence(tmp_path):
+def test_bench_subset_names_an_unknown_sequence(tmp_path, capsys):
     make_lasot(tmp_path / "d")
     assert main(["bench", "--root", str(tmp_path / "d"), "--subset", "car-9", "--trackers", TRACKER,
-                 "--out", str(tmp_path / "runs"), "--no-progress"]) != 0
+                 "--out", str(tmp_path / "runs"), "--no-progress"]) == 2
+    err = [ln for ln in capsys.readouterr().err.splitlines() if ln.startswith("caftrack: error")]
+    assert len(err) == 1 and "car-9" in err[0], err
 
 
 def test_bench_on_the_shared_vehicle_sequences(shared_dir, tmp_path, capsys):

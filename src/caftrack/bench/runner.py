@@ -59,7 +59,6 @@ from typing import Any, Generator, Mapping
 
 from ..foundation.atomic import atomic_write_text
 from ..foundation.errors import CaftrackError, DatasetError, OutputError
-from ..foundation.interface import Tracker, TrackResult
 from ..foundation.seeds import SEED_MAX
 from .datasets import Sequence
 from .job_record import (
@@ -162,50 +161,17 @@ class JobResult:
         return cls(job.key, ok=False, traceback=tb)
 
 
-class PresentRecorder(Tracker):
-    """A tracker seen through :func:`caftrack.io.run_loop.run_tracker` unchanged, remembering each
-    frame's ``TrackResult.present`` (the loop's rows do not carry it), so that a job can write
-    ``<Seq>.present.txt``. Every other attribute is the tracker's own."""
+def side_files(rows) -> dict[str, str]:
+    """``{"present": text, "confidence": text}`` of a run's rows (:class:`~caftrack.io.track_log.LogRow`)
+    when the tracker answered ``present`` on some frame after the first (a frame it left ``None``
+    counts as present: its box is its answer), else ``{}``: ``<Seq>.present.txt`` and
+    ``<Seq>.confidence.txt``."""
+    from ..io.results import format_values
 
-    def __init__(self, tracker: Tracker) -> None:
-        self.__dict__["_tracker"] = tracker
-        self.__dict__["answers"] = []
-
-    def __getattr__(self, name: str) -> Any:
-        return getattr(self.__dict__["_tracker"], name)
-
-    @property
-    def name(self) -> str:  # type: ignore[override]
-        return self._tracker.name
-
-    @property
-    def classifier_names(self) -> tuple[str, ...]:  # type: ignore[override]
-        return tuple(self._tracker.classifier_names)
-
-    @property
-    def reports_presence(self) -> bool:  # type: ignore[override]
-        return bool(getattr(self._tracker, "reports_presence", False))
-
-    def init(self, frame, box) -> None:
-        self.answers.clear()
-        self._tracker.init(frame, box)
-        self.answers.append(True)  # the given box: the target is there
-
-    def update(self, frame) -> TrackResult:
-        res = self._tracker.update(frame)
-        self.answers.append(res.present)
-        return res
-
-    def side_files(self, confidence: list[float]) -> dict[str, str]:
-        """``{"present": text, "confidence": text}`` when the tracker answered ``present`` on some
-        frame after the first (a frame it left ``None`` counts as present: its box is its answer),
-        else ``{}``."""
-        from ..io.results import format_values
-
-        if all(a is None for a in self.answers[1:]):
-            return {}
-        present = [a is not False for a in self.answers]
-        return {"present": format_values(present), "confidence": format_values(confidence)}
+    if all(r.present is None for r in rows[1:]):
+        return {}
+    return {"present": format_values([r.present is not False for r in rows]),
+            "confidence": format_values([r.confidence for r in rows])}
 
 
 def fingerprint_of(tracker: str, sequence: Sequence, seed: int, _cache: dict | None = None) -> dict:
@@ -248,7 +214,7 @@ def run_job(job: Job) -> JobResult:
         import cv2
 
         cv2.setNumThreads(1)
-        tracker = PresentRecorder(make_tracker(job.tracker, seed=job.seed, threads=job.threads))
+        tracker = make_tracker(job.tracker, seed=job.seed, threads=job.threads)
         run = run_tracker(tracker, seq, results_path=job.files.results if job.stream else None,
                           progress=False, keep_partial=True)
         if run.error is not None:
@@ -264,7 +230,7 @@ def run_job(job: Job) -> JobResult:
                  if (job.wants_log() or run.has_fusion_weights) else None),
             threads=_torch_threads(),
             settings=run.settings or None,
-            **tracker.side_files([r.confidence for r in run.rows]),
+            **side_files(run.rows),
         )
     except Exception:  # noqa: BLE001 - recorded, the run goes on
         return JobResult.failure(job, traceback.format_exc())

@@ -31,7 +31,7 @@ import cv2
 import numpy as np
 
 from ..foundation.errors import FrameError
-from .frame_source import DEFAULT_FPS, FrameSource, as_frame, native_stderr_silenced, shape_text
+from .frame_source import DEFAULT_FPS, FrameSource, as_frame, native_stderr_silenced
 from .latest_frame import LatestFrame
 
 #: URL schemes read as streams (through OpenCV's FFmpeg backend)
@@ -191,9 +191,7 @@ class CaptureSource(FrameSource):
                 if frame is None:
                     break
                 frame = as_frame(frame, self.display)
-                if frame.shape != first.shape:
-                    raise FrameError(f"frame {i + 1} (index {i}, {self.display}) is {shape_text(frame.shape)} "
-                                     f"but the first frame is {shape_text(first.shape)}")
+                self._check_shape(frame, first.shape, i, self.display)
                 yield frame
                 i += 1
             if self._grab_error is not None:

@@ -27,13 +27,11 @@ import numpy as np
 from ..foundation.errors import AnnotationError, FrameError
 from ..foundation.images import image_files, read_image_file
 from . import otb
-from .frame_source import DEFAULT_FPS, FrameSource, as_frame, native_stderr_silenced, shape_text
+from .frame_source import DEFAULT_FPS, FrameSource, as_frame, native_stderr_silenced
 from .results import read_boxes
 
 __all__ = ["DEFAULT_FPS", "FrameSource", "ImageFolderSource", "VideoSource", "as_frame", "open_source",
            "read_ground_truth", "read_image"]
-_native_stderr_silenced = native_stderr_silenced
-_shape_text = shape_text
 
 
 def read_image(path: str | Path) -> np.ndarray:
@@ -104,7 +102,7 @@ class VideoSource(FrameSource):
 
     def __init__(self, path: Path) -> None:
         super().__init__(path, path.stem)
-        with _native_stderr_silenced():
+        with native_stderr_silenced():
             cap = cv2.VideoCapture(str(path))
         try:
             if not cap.isOpened():

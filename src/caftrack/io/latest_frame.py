@@ -53,10 +53,6 @@ class LatestFrame:
             self._finished = True
             self._cond.notify_all()
 
-    @property
-    def finished(self) -> bool:
-        return self._finished
-
     def latest(self) -> np.ndarray | None:
         """The newest frame put, taken or not (``None`` before the first), without taking it."""
         with self._cond:

@@ -202,12 +202,9 @@ class TrackView:
 
     def __init__(self, window: TkWindow) -> None:
         self.window = window
-        #: frames shown
-        self.shown = 0
 
     def __call__(self, shown) -> bool:
         row = shown.row
         img = draw_track(shown.frame, row.box, shown.gt_box, row.frame, row.weights,
                          present=shown.present, show_present=True, dropped=shown.dropped, where="the window")
-        self.shown += 1
         return self.window.show(img)

@@ -48,11 +48,11 @@ def read_boxes(path: str | os.PathLike) -> np.ndarray:
     raises :class:`AnnotationError` naming the file and line number.
     """
     path = Path(path)
-    rows = [_parse_line(path, lineno, line) for lineno, line in enumerate(_lines(path, "box"), start=1)]
+    rows = [_parse_line(path, lineno, line) for lineno, line in enumerate(read_lines(path, "box"), start=1)]
     return np.asarray(rows, dtype=float).reshape(-1, 4)
 
 
-def _lines(path: Path, what: str) -> list[str]:
+def read_lines(path: Path, what: str) -> list[str]:
     """The lines of the ``what`` file ``path`` (a UTF-8 BOM and CRLF accepted), trailing empty lines
     dropped; a missing or unreadable file, or an empty line before the last, raises
     :class:`AnnotationError` naming the file (and the line)."""
@@ -143,7 +143,7 @@ def write_confidence(path: str | os.PathLike, confidence) -> None:
 
 
 def _read_values(path: Path, what: str) -> list[str]:
-    return [line.strip() for line in _lines(path, what)]
+    return [line.strip() for line in read_lines(path, what)]
 
 
 def read_present(path: str | os.PathLike, n_frames: int | None = None) -> np.ndarray:

@@ -240,13 +240,7 @@ def _read_track_log(p: Path) -> list[LogRow]:
             if len(rec) < len(header):
                 raise AnnotationError(f"track log {p} line {lineno}: {len(rec)} values, expected {len(header)}")
             try:
-                upd = rec[idx["updated"]].strip().lower()
-                if upd in _TRUE:
-                    updated = True
-                elif upd in _FALSE:
-                    updated = False
-                else:
-                    raise ValueError(upd)
+                updated = _flag(rec[idx["updated"]])
                 out.append(LogRow(
                     frame=int(rec[idx["frame"]]),
                     x=float(rec[idx["x0"]]), y=float(rec[idx["y0"]]),

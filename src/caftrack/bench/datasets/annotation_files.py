@@ -12,7 +12,7 @@ import numpy as np
 
 from ...foundation.boxes import to_otb
 from ...foundation.errors import AnnotationError, DatasetError
-from ...foundation.images import IMAGE_SUFFIXES, natural_key
+from ...foundation.images import image_files, natural_key
 from ...io.results import read_boxes
 
 _SPLIT = re.compile(r"[,\s]+")
@@ -65,11 +65,9 @@ def read_key_values(path: Path, what: str) -> dict[str, str]:
 
 
 def image_files_in(folder: Path) -> list[Path]:
-    """The images of ``folder`` (jpg/jpeg/png/bmp), sorted by name with numbers compared as numbers."""
-    if not folder.is_dir():
-        return []
-    return sorted((p for p in folder.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES and p.is_file()),
-                  key=lambda p: natural_key(p.name))
+    """The images of ``folder`` (:func:`caftrack.foundation.images.image_files`: jpg/jpeg/png/bmp, no
+    hidden ``._name`` files, natural order); none for a missing folder."""
+    return image_files(folder) if folder.is_dir() else []
 
 
 def sub_folders(root: Path) -> list[Path]:

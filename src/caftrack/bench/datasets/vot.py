@@ -25,6 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from ...foundation.errors import AnnotationError, DatasetError
+from ...io.results import read_lines
 from .annotation_files import image_files_in, read_key_values, sub_folders
 from .sequence import Sequence
 
@@ -57,10 +58,10 @@ def parse_regions(path: Path) -> np.ndarray:
     line such as ``0``, or NaN values). A mask line, a polygon of another corner count than the
     others, or an odd number of values raise :class:`AnnotationError` naming the line."""
     rows: list[list[float] | None] = []
-    for lineno, line in enumerate(path.read_text(encoding="utf-8-sig").splitlines(), start=1):
+    # one region a line: an empty line before the last is refused (skipping it would shift every
+    # later region onto the frame before its own)
+    for lineno, line in enumerate(read_lines(path, "VOT ground-truth"), start=1):
         text = line.strip()
-        if not text:
-            continue
         if text.startswith("m"):
             raise AnnotationError(f"{path}: line {lineno}: a segmentation mask; caftrack reads rectangles and "
                                   "polygons (use the sequences' box version)")
