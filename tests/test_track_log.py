@@ -167,8 +167,9 @@ def test_a_tracker_that_answers_present_gets_a_present_column(tmp_path):
 
     clip = Path(__file__).resolve().parents[1] / "data" / "clips" / "CarDark-100"
     log = tmp_path / "plus.csv"
-    assert main(["track", str(clip), "--tracker", "caf-plus[recovery.absent_below=0.75]", "--frames", "12",
-                 "--log", str(log)]) == 0
+    # float32 pinned: the same confidences whether or not the CPU has bfloat16 units
+    tracker = "caf-plus[autoencoder.precision=float32,autoencoder.tune_precision=float32,recovery.absent_below=0.75]"
+    assert main(["track", str(clip), "--tracker", tracker, "--frames", "12", "--log", str(log)]) == 0
     assert log.read_text().splitlines()[0].endswith(",weight_siamese,present")
     rows = read_track_log(log)
     assert rows[0].present is True

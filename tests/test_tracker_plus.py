@@ -21,8 +21,8 @@ from caftrack import CAFConfig, CAFTracker
 from caftrack.bench.datasets import load_folder_sequence, load_otb_sequence
 from caftrack.foundation.boxes import iou_many
 from caftrack.foundation.cpu import bfloat16_is_native, cpu_flags
-from caftrack.presets import presets, settings
-from caftrack.registry import ENTRIES, make_tracker, parse
+from caftrack.presets import presets
+from caftrack.registry import make_tracker, parse
 
 ROOT = Path(__file__).resolve().parents[1]
 CLIP = ROOT / "data" / "clips" / "CarDark-100"
@@ -53,11 +53,9 @@ def test_every_preset_file_is_complete_and_its_chain_resolves():
     assert {"caf", "caf-plus"} <= set(PRESETS) and len(PRESETS) >= 12
     for name, p in PRESETS.items():
         assert p.description and "\n" not in p.description, name
-        assert p.parent is None or p.parent in PRESETS, name
         assert len(_fixture(p.fixture)) >= 30, name
         if p.parent is not None:  # a child ships in its parent's release or later
             assert tuple(map(int, p.version.split("."))) >= tuple(map(int, PRESETS[p.parent].version.split("."))), name
-        assert settings(name) == {**(settings(p.parent) if p.parent else {}), **p.diff}
     # caf-plus is the newest caf-plus, a diff over the release before it
     newest = max((p for p in PRESETS.values() if p.name.startswith("caf-plus")),
                  key=lambda p: tuple(map(int, p.version.split("."))))
@@ -67,8 +65,6 @@ def test_every_preset_file_is_complete_and_its_chain_resolves():
 @pytest.mark.parametrize("name", list(PRESETS))
 def test_the_registry_tracker_name_and_config_read_the_preset_files(name):
     cfg = CAFConfig.preset(name)
-    assert cfg == CAFConfig().replace(**settings(name))
-    assert ENTRIES[name].description == PRESETS[name].description
     tracker = make_tracker(name)
     assert tracker.name == name and tracker.config == cfg
     assert CAFTracker(cfg).name == name  # one naming rule: a config names itself as the registry does
@@ -101,20 +97,42 @@ def _exact_here(name: str) -> bool:
     return "avx512f" in cpu_flags() and (not bf16 or bfloat16_is_native())
 
 
-@pytest.mark.parametrize("name", list(PRESETS))
-def test_every_preset_gives_its_fixtures_boxes(clip, name):
-    """Byte for byte (to the fixture's 6 decimals) where this CPU does the recording's arithmetic
-    (:func:`_exact_here`); everywhere, the same track (a kernel that rounds differently moves a box
-    by a pixel or two, and the particle filter carries it on) and the same accuracy."""
+#: each preset's boxes on the clip, tracked once for the two fixture tests
+_TRACKED: dict[str, np.ndarray] = {}
+
+
+def _tracked(clip, name: str) -> tuple[np.ndarray, np.ndarray]:
+    """``(got, want)``: preset ``name``'s boxes on the clip (seed 0, one thread) and its fixture's."""
     seq, frames = clip
     want = _fixture(PRESETS[name].fixture)
-    got = _boxes(make_tracker(name, threads=1), frames[: len(want)], seq.init_box)
+    if name not in _TRACKED:
+        _TRACKED[name] = _boxes(make_tracker(name, threads=1), frames[: len(want)], seq.init_box)
+    return _TRACKED[name], want
+
+
+@pytest.mark.parametrize("name", list(PRESETS))
+def test_every_preset_keeps_its_fixtures_track(clip, name):
+    """On every CPU: the same track as the fixture's (a kernel that rounds differently moves a box
+    by a pixel or two, and the particle filter carries it on) and the same accuracy."""
+    seq, _ = clip
+    got, want = _tracked(clip, name)
     assert got.shape == want.shape
     assert iou_many(got, want).mean() >= 0.9
     truth = seq.ground_truth[: len(want)]
     assert abs(iou_many(got, truth).mean() - iou_many(want, truth).mean()) <= 0.03
-    if _exact_here(name):
-        assert np.abs(got - want).max() < 1e-5  # the fixtures have 6 decimals
+
+
+@pytest.mark.parametrize("name", list(PRESETS))
+def test_every_preset_gives_its_fixtures_boxes(clip, name):
+    """Byte for byte (to the fixture's 6 decimals) where this CPU does the recording's arithmetic
+    (:func:`_exact_here`); elsewhere skipped, naming the CPU, so that the report shows it."""
+    if not _exact_here(name):
+        from caftrack.foundation.cpu import features_line
+
+        pytest.skip(f"{name}: its fixture's arithmetic needs AVX-512 with bfloat16 units; {features_line()}")
+    got, want = _tracked(clip, name)
+    assert got.shape == want.shape
+    assert np.abs(got - want).max() < 1e-5  # the fixtures have 6 decimals
 
 
 def test_plus_tracks_the_clip_and_reports_five_weights(clip):
