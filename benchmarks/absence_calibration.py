@@ -43,8 +43,20 @@ def f1(p: float, r: float) -> float:
     return 2 * p * r / (p + r) if np.isfinite(p) and np.isfinite(r) and p + r > 0 else 0.0
 
 
-def rates(names, conf, absent, t):
-    s = absence_score([conf[n] >= t for n in names], [absent[n] for n in names])
+def answers(c: np.ndarray, t: float, consecutive: int = 1) -> np.ndarray:
+    """Present flags: absent once the confidence has been below ``t`` on ``consecutive`` frames in a
+    row (1: on every frame below it, caf-plus's rule); NaN (the first frame) counts as present."""
+    below = np.nan_to_num(c, nan=np.inf) < t
+    if consecutive == 1:
+        return ~below
+    run = np.zeros(len(c), int)
+    for i, b in enumerate(below):
+        run[i] = run[i - 1] + 1 if b and i else int(b)
+    return run < consecutive
+
+
+def rates(names, conf, absent, t, consecutive=1):
+    s = absence_score([answers(conf[n], t, consecutive) for n in names], [absent[n] for n in names])
     return s.precision, s.recall, f1(s.precision, s.recall), s
 
 
@@ -55,6 +67,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--dataset", default="uav123")
     ap.add_argument("--tracker", required=True)
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--consecutive", type=int, default=1,
+                    help="answer absent only after this many frames in a row below the threshold (default 1)")
     args = ap.parse_args(argv)
     names, _ = available_sequences(args.root, args.dataset)
     seqs = {s.name: s for s in load_dataset(args.root, args.dataset, names)}
@@ -70,16 +84,18 @@ def main(argv: list[str] | None = None) -> int:
               "all": list(names)}
     best_f, best_t = -1.0, 0.0
     for t in THRESHOLDS:
-        _, _, f, _ = rates(groups["tuning"], conf, absent, t)
+        _, _, f, _ = rates(groups["tuning"], conf, absent, t, args.consecutive)
         if f > best_f + 1e-12:
             best_f, best_t = f, float(t)
-    print(f"chosen on the tuning split: absent below confidence {best_t:.2f} (F1 {best_f:.3f})\n")
+    print(f"chosen on the tuning split ({args.consecutive} frame(s) in a row): absent below confidence "
+          f"{best_t:.2f} (F1 {best_f:.3f})\n")
     print("| set | sequences | absent frames | answered absent | absent precision | absent recall | F1 "
           "| long-term Pr / Re / F |")
     print("| --- | --- | --- | --- | --- | --- | --- | --- |")
     for g, ns in groups.items():
-        p, r, f, s = rates(ns, conf, absent, best_t)
-        lt = longterm_score([overlaps[n] for n in ns], [answer_confidence(conf[n], conf[n] >= best_t) for n in ns],
+        p, r, f, s = rates(ns, conf, absent, best_t, args.consecutive)
+        lt = longterm_score([overlaps[n] for n in ns],
+                            [answer_confidence(conf[n], answers(conf[n], best_t, args.consecutive)) for n in ns],
                             [~absent[n] for n in ns])
         print(f"| {g} | {len(ns)} | {s.actually_absent} | {s.answered_absent} | {p:.3f} | {r:.3f} | {f:.3f} "
               f"| {lt.precision:.3f} / {lt.recall:.3f} / {lt.f:.3f} |")
@@ -87,7 +103,7 @@ def main(argv: list[str] | None = None) -> int:
     print("| threshold | precision | recall | F1 |")
     print("| --- | --- | --- | --- |")
     for t in THRESHOLDS[::5]:
-        p, r, f, _ = rates(groups["tuning"], conf, absent, t)
+        p, r, f, _ = rates(groups["tuning"], conf, absent, t, args.consecutive)
         print(f"| {t:.2f} | {p:.3f} | {r:.3f} | {f:.3f} |")
     return 0
 

@@ -6,7 +6,7 @@
         --out docs/arbitration-skiing.png
 
 Seed 0, one thread; prints the mean weight of each classifier and the mean IoU, on frames where the tracker
-is lost and where it is not.
+is lost and where it is not, and each weight's largest change from one frame to the next.
 """
 
 from __future__ import annotations
@@ -48,6 +48,8 @@ def main(argv: list[str] | None = None) -> int:
         if mask.any():
             means = ", ".join(f"{n} {v:.2f}" for n, v in zip(names, np.nanmean(w[mask], axis=0)))
             print(f"{label} ({int(mask.sum())} frames): mean weights {means}; mean IoU {iou[1:][mask].mean():.3f}")
+    jumps = ", ".join(f"{n} {v:.2f}" for n, v in zip(names, np.nanmax(np.abs(np.diff(w, axis=0)), axis=0)))
+    print(f"largest frame-to-frame change of each weight: {jumps}")
     print(f"mean IoU {iou.mean():.3f}; figure {args.out}")
     return 0
 
