@@ -129,7 +129,9 @@ def test_every_preset_gives_its_fixtures_boxes(clip, name):
     if not _exact_here(name):
         from caftrack.foundation.cpu import features_line
 
-        pytest.skip(f"{name}: its fixture's arithmetic needs AVX-512 with bfloat16 units; {features_line()}")
+        a = CAFConfig.preset(name).autoencoder
+        need = "AVX-512 with bfloat16 units" if "float32" not in (a.precision, a.tune_precision) else "AVX-512"
+        pytest.skip(f"{name}: its fixture's arithmetic needs {need} (the recording's); {features_line()}")
     got, want = _tracked(clip, name)
     assert got.shape == want.shape
     assert np.abs(got - want).max() < 1e-5  # the fixtures have 6 decimals
