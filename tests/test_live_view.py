@@ -37,6 +37,8 @@ ROOT = Path(__file__).resolve().parents[1]
 CLIP = ROOT / "data" / "clips" / "CarDark-100"
 H, W = SIZE
 TITLE = "caftrack: camera0"
+# each of these takes seconds; one waiting on a key that never came fails here, not at CI's limit
+pytestmark = pytest.mark.timeout(120)
 
 
 def _missing() -> str | None:
@@ -135,6 +137,23 @@ def test_window_shows_a_frame_pixel_for_pixel(xdisplay):
     finally:
         win.close()
     assert not win.open and not win.show(img)
+    # nothing could answer a selection on a closed window: it is cancelled at once, not awaited
+    assert win.select_box(img) is None
+
+
+def test_q_pressed_before_the_selection_cancels_it(xdisplay):
+    win = live_view.open_window("caftrack: test")
+    try:
+        win.show(np.zeros((40, 60, 3), np.uint8))
+        xdotool("mousemove", "--sync", "10", "10", "key", "q")
+        for _ in range(500):  # the key reaches the window in one of these event rounds
+            if not win.poll():
+                break
+            time.sleep(0.01)
+        assert not win.open
+        assert win.select_box(np.zeros((40, 60, 3), np.uint8)) is None
+    finally:
+        win.close()
 
 
 def test_track_show_draws_box_weights_and_present_flag(xdisplay, monkeypatch, tmp_path, capfd, stub, windows):
@@ -194,8 +213,24 @@ def _wait_for(display: str, condition, what: str, tries: int = 500) -> np.ndarra
 
 
 def _hint_shown(x0: int, y0: int):
-    # the hint's dark strip along the bottom of the frame (the frame itself is gray 101)
-    return lambda shot: int(shot[y0 + H - 3, x0 + 3].max()) < 60
+    """The selection frame (one uniform gray ``BASE + k``, k the camera frame it is) with the hint's
+    dark strip along its bottom. Both are asked for: the bare screen (Xvfb's black-and-white root
+    weave) or an empty canvas (Tk's gray 217) is never such a frame, and the hint is drawn only once
+    the window is ready for the mouse and the keys (:meth:`TkWindow.select_box`)."""
+    gray = [(5, 5), (H - 30, W - 5), (H // 2, W // 2)]
+    strip = [(H - 2, 3), (H - 2, W - 4), (H - 19, W // 2)]
+
+    def shown(shot: np.ndarray) -> bool:
+        values = {tuple(int(v) for v in shot[y0 + y, x0 + x]) for y, x in gray}
+        frame = len(values) == 1 and len(set(next(iter(values)))) == 1 and BASE < values.pop()[0] <= BASE + 100
+        return frame and all(int(shot[y0 + y, x0 + x].max()) < 60 for y, x in strip)
+    return shown
+
+
+def _cancel(display: str) -> None:
+    """The way out when a user thread failed: the pointer into the window and Esc (the keys go
+    where the window took the focus); a failure here is left to the test's own assertion."""
+    subprocess.run(["xdotool", "mousemove", "--sync", "30", "30", "key", "Escape"], capture_output=True, timeout=60)
 
 
 def test_track_show_select_takes_the_box_drawn_with_the_mouse(xdisplay, monkeypatch, tmp_path, capfd, stub, windows):
@@ -219,7 +254,7 @@ def test_track_show_select_takes_the_box_drawn_with_the_mouse(xdisplay, monkeypa
             xdotool("key", "Return")
         except BaseException as exc:  # the run must end: cancel the selection, then fail with the reason
             failed.append(exc)
-            xdotool("search", "--name", f"^{TITLE}$", "key", "--window", "%1", "Escape")
+            _cancel(xdisplay)
 
     t = threading.Thread(target=user, daemon=True)
     t.start()
@@ -238,21 +273,23 @@ def test_track_show_select_takes_the_box_drawn_with_the_mouse(xdisplay, monkeypa
 
 def test_select_cancelled_with_escape_writes_nothing(xdisplay, monkeypatch, tmp_path, capfd, stub):
     use_camera(monkeypatch, PacedCapture(n=100))
+    failed: list[BaseException] = []
 
     def user():
         try:
             x0, y0 = _window_geometry()
             _wait_for(xdisplay, _hint_shown(x0, y0), "the selection hint")
             xdotool("mousemove", "--sync", str(x0 + 20), str(y0 + 20), "key", "Escape")
-        except BaseException:  # the run must end: Escape to the window itself
-            xdotool("search", "--name", f"^{TITLE}$", "key", "--window", "%1", "Escape")
-            raise
+        except BaseException as exc:  # the run must end: cancel, then fail with the reason
+            failed.append(exc)
+            _cancel(xdisplay)
 
     t = threading.Thread(target=user, daemon=True)
     t.start()
     out = tmp_path / "r.txt"
     code, _, err = run(["track", "0", "--select", "--out", out], capfd)
     t.join(60)
+    assert not failed, failed
     lines = [ln for ln in err.splitlines() if ln.startswith("caftrack: error")]
     assert code == 2 and lines == ["caftrack: error: --select: no box drawn (cancelled, or the box was empty)"]
     assert not out.exists() and not stub.made[0].seen

@@ -144,7 +144,12 @@ class TkWindow:
     # -- selecting ----------------------------------------------------------------------------------
     def select_box(self, frame: np.ndarray) -> Box | None:
         """Let the user draw a box on ``frame``; the 0-based ``(x, y, w, h)``, or ``None`` if
-        cancelled or accepted empty. Pressing again starts a new box."""
+        cancelled or accepted empty. Pressing again starts a new box.
+
+        A window already closed (``q``/``Esc`` pressed, or closed, before the selection began)
+        answers ``None`` at once: nothing could answer the wait for a box."""
+        if not self.poll():
+            return None
         h, w = frame.shape[:2]
         corners: dict[str, tuple[int, int]] = {}
         rect = self.canvas.create_rectangle(0, 0, 0, 0, outline=_tk_colour(SELECT_COLOR), width=2, state="hidden")
@@ -167,15 +172,17 @@ class TkWindow:
         for seq, fn in bindings:
             self.canvas.bind(seq, fn)
         self._selecting = True
-        # the frame with the hint, shown once the bindings are in place (what is seen can be used)
+        # the frame with the hint, shown once the bindings and the keyboard focus are in place:
+        # what is seen can be used
         img = as_bgr(frame)
         panel(img, 0, h - 20, 8 + 7 * len(SELECT_HINT), h)
         text(img, SELECT_HINT, (4, h - 6), scale=0.4)
-        self.show(img)
-        self.canvas.tag_raise(rect)
         try:
             self.root.focus_force()
-            self.root.wait_variable(self._answer)
+            if self.show(img):
+                self.canvas.tag_raise(rect)
+                if not self._answer.get():  # not answered while the hint was being drawn
+                    self.root.wait_variable(self._answer)
         finally:
             self._selecting = False
             if self.open:
