@@ -22,6 +22,7 @@ same order as before caf-plus existed (its boxes on the bundled clip are a test 
 
 from __future__ import annotations
 
+import functools
 import time
 
 import numpy as np
@@ -34,7 +35,7 @@ from ..foundation.boxes import Box, validate_box
 from ..foundation.errors import CaftrackError, FrameError
 from ..foundation.interface import Tracker, TrackResult, check_frame
 from ..patches.warping import box_to_state, state_to_box
-from .config import CAFConfig
+from .config import CAFConfig, section_classes
 from .fusion import fuse, fusion_weights, gated, top_count
 from .malloc_tuning import keep_frame_buffers
 from .motion import MotionModel
@@ -58,8 +59,9 @@ def tracker_name(cfg: CAFConfig) -> str:
     norm = cfg.replace(**{"seed": 0, "threads": None, "autoencoder.weights": None})
     best: tuple[int, str, list[str]] | None = None
     keys = _keys()
+    sections = tuple(section_classes())
     for name in presets.presets():
-        preset = CAFConfig.preset(name)
+        preset = _preset_config(name, sections)
         if norm == preset:
             return name
         diff = [key for key in keys if norm.value(key) != preset.value(key)]
@@ -68,6 +70,13 @@ def tracker_name(cfg: CAFConfig) -> str:
     assert best is not None
     _, name, diff = best
     return f"{name}[{','.join(f'{k}={presets.format_value(norm.value(k))}' for k in sorted(diff))}]"
+
+
+@functools.lru_cache(maxsize=64)
+def _preset_config(name: str, sections: tuple[str, ...]) -> CAFConfig:
+    """``CAFConfig.preset(name)``, made once per set of registered ``sections`` (a classifier
+    registered later adds its section to every config; configs are immutable)."""
+    return CAFConfig.preset(name)
 
 
 def _keys() -> tuple[str, ...]:
