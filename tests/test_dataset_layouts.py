@@ -70,6 +70,18 @@ def test_got10k_reader_labels_meta_and_zero_based_boxes(tmp_path):
     assert s.labels["cover"][4] == 0 and s.image_size() == (64, 48) and s.meta["object_class"] == "car"
 
 
+def test_got10k_fractional_boxes_are_read_to_the_bit(tmp_path):
+    """0-based files are read as written: no shift to OTB's 1-based and back (0.1 would come back
+    as 0.09999999999999998)."""
+    split = make_got10k(tmp_path)
+    gt = split / "GOT-10k_Val_000001" / "groundtruth.txt"
+    n = len(gt.read_text().splitlines())
+    gt.write_text("".join(f"{0.1 + i},{0.7},{10.3},{12.9}\n" for i in range(n)))
+    (s,) = load_dataset(tmp_path, "got10k")
+    assert s.ground_truth[0].tolist() == [0.1, 0.7, 10.3, 12.9]
+    assert s.ground_truth[:, 0].tolist() == [0.1 + i for i in range(n)]
+
+
 def test_got10k_test_split_sequence_is_skipped_with_the_reason(tmp_path):
     split = make_got10k(tmp_path, "GOT-10k_Test_000001")
     (split / "GOT-10k_Test_000001" / "groundtruth.txt").write_text("10,12,12,10\n")

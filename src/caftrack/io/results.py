@@ -36,7 +36,15 @@ def _parse_line(path: Path, lineno: int, line: str) -> tuple[float, float, float
         ) from None
     if any(math.isinf(v) for v in vals):
         raise AnnotationError(f"{path}: line {lineno}: infinite value: {line.strip()!r}")
-    return from_otb(vals)
+    return vals[0], vals[1], vals[2], vals[3]
+
+
+def read_box_values(path: str | os.PathLike) -> np.ndarray:
+    """The ``x, y, w, h`` lines of a box file as written, ``(n, 4)`` floats, no convention applied
+    (:func:`read_boxes` for OTB's 1-based files). The parsing rules of :func:`read_boxes`."""
+    path = Path(path)
+    rows = [_parse_line(path, lineno, line) for lineno, line in enumerate(read_lines(path, "box"), start=1)]
+    return np.asarray(rows, dtype=float).reshape(-1, 4)
 
 
 def read_boxes(path: str | os.PathLike) -> np.ndarray:
@@ -47,9 +55,8 @@ def read_boxes(path: str | os.PathLike) -> np.ndarray:
     trailing empty lines are ignored. A malformed line, or an empty line before the last box,
     raises :class:`AnnotationError` naming the file and line number.
     """
-    path = Path(path)
-    rows = [_parse_line(path, lineno, line) for lineno, line in enumerate(read_lines(path, "box"), start=1)]
-    return np.asarray(rows, dtype=float).reshape(-1, 4)
+    values = read_box_values(path)
+    return np.asarray([from_otb(v) for v in values], dtype=float).reshape(-1, 4)
 
 
 def read_lines(path: Path, what: str) -> list[str]:

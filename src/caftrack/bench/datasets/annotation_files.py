@@ -10,10 +10,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ...foundation.boxes import to_otb
 from ...foundation.errors import AnnotationError, DatasetError
 from ...foundation.images import image_files, natural_key
-from ...io.results import read_boxes
+from ...io.results import read_box_values
 
 _SPLIT = re.compile(r"[,\s]+")
 
@@ -78,8 +77,7 @@ def sub_folders(root: Path) -> list[Path]:
 
 def read_zero_based_boxes(path: Path) -> np.ndarray:
     """A box file whose ``x,y,w,h`` lines are 0-based already (GOT-10k, VOT rectangles: ``(0, 0)`` is
-    the image's top-left corner), as caftrack boxes: the values as written. :func:`read_boxes`
-    parses (and names a malformed line), :func:`~caftrack.foundation.boxes.to_otb` undoes its
-    1-based shift, the one converter of :mod:`caftrack.foundation.boxes`."""
-    boxes = read_boxes(path)
-    return np.array([to_otb(b) for b in boxes], dtype=float).reshape(-1, 4)
+    the image's top-left corner), as caftrack boxes: the values as written, to the bit (``0.1``
+    stays ``0.1``; shifting to 1-based and back would give ``0.09999999999999998``), parsed by
+    :func:`~caftrack.io.results.read_box_values` (which names a malformed line)."""
+    return read_box_values(path)
