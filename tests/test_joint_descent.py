@@ -116,18 +116,18 @@ def test_the_queue_runs_when_every_channel_has_asked():
     q = JointTuning(("gray", "gradient"))
     a, b = _network(), _network()
     start = _network()
-    q.submit("gray", a, x, y, 5, 1.0, 2e-3, False, 0)
+    q.submit("gray", a, x, y, 5, 1.0, 2e-3, False)
     assert _max_difference(a, start) == 0.0  # waiting for the gradient classifier
-    q.submit("gradient", b, x, y, 5, 1.0, 2e-3, False, 0)
+    q.submit("gradient", b, x, y, 5, 1.0, 2e-3, False)
     assert _max_difference(a, start) > 1e-3 and _max_difference(a, b) < 1e-6
     c = _network()
-    q.submit("gray", c, x, y, 5, 1.0, 2e-3, False, 0)
-    q.submit("gray", a, x, y, 5, 1.0, 2e-3, False, 0)  # the first gray request runs alone
+    q.submit("gray", c, x, y, 5, 1.0, 2e-3, False)
+    q.submit("gray", a, x, y, 5, 1.0, 2e-3, False)  # the first gray request runs alone
     assert _max_difference(c, b) < 1e-6
     q.flush()
     assert _max_difference(a, b) > 1e-3  # a was fine-tuned twice
     d = _network()
-    q.submit("gray", d, x, y, 5, 1.0, 2e-3, False, 0)
+    q.submit("gray", d, x, y, 5, 1.0, 2e-3, False)
     q.clear()  # a new target: the request of an old network is dropped
     q.flush()
     assert _max_difference(d, start) == 0.0
@@ -141,8 +141,8 @@ def test_a_failing_group_leaves_the_others_queued(monkeypatch):
     x, y = samples(12, 60)
     q = JointTuning(("gray", "gradient", "third"))
     a, b = _network(), _network()
-    q.submit("gray", a, x, y, 5, 1.0, 2e-3, False, 0)
-    q.submit("gradient", b, x[:50], y[:50], 5, 1.0, 2e-3, False, 0)
+    q.submit("gray", a, x, y, 5, 1.0, 2e-3, False)
+    q.submit("gradient", b, x[:50], y[:50], 5, 1.0, 2e-3, False)
     real = jd.joint_descent
 
     def failing(nets, *args):
@@ -205,7 +205,7 @@ def test_a_new_target_drops_what_an_interrupted_frame_left_queued():
     (resources,) = tr._resources.values()
     stale = _network()
     x, y = samples(12, 60)
-    resources.tuning.submit("gradient", stale, x, y, 5, 1.0, 2e-3, False, 0)
+    resources.tuning.submit("gradient", stale, x, y, 5, 1.0, 2e-3, False)
     tr.init(video[0][0], video[0][1])
     tr.update(video[1][0])
     assert _max_difference(stale, _network()) == 0.0

@@ -249,7 +249,7 @@ class AutoencoderClassifier(Classifier):
         x = channel_features(patches, self.channel)
         if s.tune_solver == "joint":  # with the other auto-encoder classifier's, once it has asked too
             self.resources.tuning.submit(self.channel, self.net, x, labels, iterations, lr, s.weight_decay,
-                                         self.tune_precision == "bfloat16", 0)
+                                         self.tune_precision == "bfloat16")
             return
         self.net.fine_tune(x, labels, iterations, lr, s.weight_decay, precision=self.tune_precision,
                            solver=s.tune_solver)

@@ -144,7 +144,6 @@ class _Request:
     learning_rate: float
     weight_decay: float
     low: bool
-    frozen: int
 
 
 class JointTuning:
@@ -156,12 +155,13 @@ class JointTuning:
         self._pending: dict[str, _Request] = {}
 
     def submit(self, channel: str, net: Network, x: torch.Tensor, y: torch.Tensor, iterations: int,
-               learning_rate: float, weight_decay: float, low: bool, frozen: int) -> None:
-        """Queue ``channel``'s fine-tuning of ``net`` (arguments as :func:`joint_descent`'s); a second
-        request of the same channel first runs the queue."""
+               learning_rate: float, weight_decay: float, low: bool) -> None:
+        """Queue ``channel``'s fine-tuning of ``net`` (arguments as :func:`joint_descent`'s, every
+        layer learning: the tracker freezes none); a second request of the same channel first runs
+        the queue."""
         if channel in self._pending:
             self.flush()
-        self._pending[channel] = _Request(net, x, y, iterations, learning_rate, weight_decay, low, frozen)
+        self._pending[channel] = _Request(net, x, y, iterations, learning_rate, weight_decay, low)
         if self.channels <= set(self._pending):
             self.flush()
 
@@ -174,13 +174,13 @@ class JointTuning:
         each group leaving the queue as it runs (if one raises, the others stay queued)."""
         groups: dict[tuple, list[str]] = {}
         for channel, r in self._pending.items():
-            key = (tuple(r.x.shape), r.iterations, r.learning_rate, r.weight_decay, r.low, r.frozen)
+            key = (tuple(r.x.shape), r.iterations, r.learning_rate, r.weight_decay, r.low)
             groups.setdefault(key, []).append(channel)
         for channels in groups.values():
             g = [self._pending.pop(c) for c in channels]
             r = g[0]
             joint_descent([q.net for q in g], [q.x for q in g], [q.y for q in g], r.iterations, r.learning_rate,
-                          r.weight_decay, r.low, r.frozen)
+                          r.weight_decay, r.low)
 
 
 __all__ = ["JointTuning", "joint_descent"]
