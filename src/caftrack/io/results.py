@@ -43,7 +43,7 @@ def read_box_values(path: str | os.PathLike) -> np.ndarray:
     """The ``x, y, w, h`` lines of a box file as written, ``(n, 4)`` floats, no convention applied
     (:func:`read_boxes` for OTB's 1-based files). The parsing rules of :func:`read_boxes`."""
     path = Path(path)
-    rows = [_parse_line(path, lineno, line) for lineno, line in enumerate(read_lines(path, "box"), start=1)]
+    rows = [_parse_line(path, lineno, line) for lineno, line in enumerate(read_lines(path, "box", "box"), start=1)]
     return np.asarray(rows, dtype=float).reshape(-1, 4)
 
 
@@ -59,10 +59,10 @@ def read_boxes(path: str | os.PathLike) -> np.ndarray:
     return np.asarray([from_otb(v) for v in values], dtype=float).reshape(-1, 4)
 
 
-def read_lines(path: Path, what: str) -> list[str]:
+def read_lines(path: Path, what: str, item: str = "value") -> list[str]:
     """The lines of the ``what`` file ``path`` (a UTF-8 BOM and CRLF accepted), trailing empty lines
-    dropped; a missing or unreadable file, or an empty line before the last, raises
-    :class:`AnnotationError` naming the file (and the line)."""
+    dropped; a missing or unreadable file, or an empty line before the last ``item`` (one a line),
+    raises :class:`AnnotationError` naming the file (and the line)."""
     try:
         text = path.read_text(encoding="utf-8-sig")
     except FileNotFoundError:
@@ -74,8 +74,7 @@ def read_lines(path: Path, what: str) -> list[str]:
         lines.pop()
     for lineno, line in enumerate(lines, start=1):
         if not line.strip():
-            raise AnnotationError(f"{path}: line {lineno}: empty line before the last "
-                                  f"{'box' if what == 'box' else 'value'}")
+            raise AnnotationError(f"{path}: line {lineno}: empty line before the last {item}")
     return lines
 
 

@@ -12,7 +12,6 @@ import numpy as np
 
 from ...foundation.errors import AnnotationError, DatasetError
 from ...foundation.images import image_files, natural_key
-from ...io.results import read_box_values
 
 _SPLIT = re.compile(r"[,\s]+")
 
@@ -73,11 +72,3 @@ def sub_folders(root: Path) -> list[Path]:
     """The visible sub-folders of ``root``, sorted naturally."""
     return sorted((d for d in root.iterdir() if d.is_dir() and not d.name.startswith(".")),
                   key=lambda d: natural_key(d.name))
-
-
-def read_zero_based_boxes(path: Path) -> np.ndarray:
-    """A box file whose ``x,y,w,h`` lines are 0-based already (GOT-10k, VOT rectangles: ``(0, 0)`` is
-    the image's top-left corner), as caftrack boxes: the values as written, to the bit (``0.1``
-    stays ``0.1``; shifting to 1-based and back would give ``0.09999999999999998``), parsed by
-    :func:`~caftrack.io.results.read_box_values` (which names a malformed line)."""
-    return read_box_values(path)

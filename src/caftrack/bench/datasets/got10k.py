@@ -25,7 +25,8 @@ import os
 from pathlib import Path
 
 from ...foundation.errors import AnnotationError, DatasetError
-from .annotation_files import image_files_in, read_flags, read_key_values, read_zero_based_boxes, sub_folders
+from ...io.results import read_box_values
+from .annotation_files import image_files_in, read_flags, read_key_values, sub_folders
 from .sequence import Sequence
 
 LABELS = ("absence", "cover", "cut_by_image")
@@ -75,7 +76,8 @@ def load(root: str | os.PathLike, name: str, split: str = "val") -> Sequence:
         raise DatasetError(f"GOT-10k sequence {name}: {d / 'groundtruth.txt'} not found")
     frames = image_files_in(d)
     try:
-        gt = read_zero_based_boxes(d / "groundtruth.txt")
+        # 0-based already ((0, 0) is the image's top-left corner): caftrack's boxes as written
+        gt = read_box_values(d / "groundtruth.txt")
     except AnnotationError as exc:
         raise AnnotationError(f"GOT-10k sequence {name}: {exc}") from None
     if len(gt) != len(frames):
