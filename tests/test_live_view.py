@@ -90,9 +90,15 @@ def screenshot(display: str) -> np.ndarray:
     return np.asarray(ImageGrab.grab(xdisplay=display).convert("RGB"))
 
 
-def xdotool(*args: str) -> str:
+def need_xdotool() -> None:
+    """Skip unless xdotool is installed. Called in the test's own thread before any user thread
+    starts: a skip raised in a user thread would be caught there as that thread's failure."""
     if shutil.which("xdotool") is None:
         pytest.skip("xdotool not installed (Debian: apt-get install xdotool; .ci/run installs it)")
+
+
+def xdotool(*args: str) -> str:
+    need_xdotool()
     return subprocess.run(["xdotool", *args], check=True, capture_output=True, text=True, timeout=60).stdout
 
 
@@ -142,6 +148,7 @@ def test_window_shows_a_frame_pixel_for_pixel(xdisplay):
 
 
 def test_q_pressed_before_the_selection_cancels_it(xdisplay):
+    need_xdotool()
     win = live_view.open_window("caftrack: test")
     try:
         win.show(np.zeros((40, 60, 3), np.uint8))
@@ -222,18 +229,22 @@ def _hint_shown(x0: int, y0: int):
 
     def shown(shot: np.ndarray) -> bool:
         values = {tuple(int(v) for v in shot[y0 + y, x0 + x]) for y, x in gray}
-        frame = len(values) == 1 and len(set(next(iter(values)))) == 1 and BASE < values.pop()[0] <= BASE + 100
-        return frame and all(int(shot[y0 + y, x0 + x].max()) < 60 for y, x in strip)
+        if len(values) != 1:
+            return False
+        (r, g, b), = values
+        return (r == g == b and BASE < r <= BASE + 100
+                and all(int(shot[y0 + y, x0 + x].max()) < 60 for y, x in strip))
     return shown
 
 
-def _cancel(display: str) -> None:
+def _cancel() -> None:
     """The way out when a user thread failed: the pointer into the window and Esc (the keys go
     where the window took the focus); a failure here is left to the test's own assertion."""
     subprocess.run(["xdotool", "mousemove", "--sync", "30", "30", "key", "Escape"], capture_output=True, timeout=60)
 
 
 def test_track_show_select_takes_the_box_drawn_with_the_mouse(xdisplay, monkeypatch, tmp_path, capfd, stub, windows):
+    need_xdotool()
     cap = GatedCapture(n=7)
     use_camera(monkeypatch, cap)
     stub.hook = lambda k: cap.release_up_to(k + 3)
@@ -254,7 +265,7 @@ def test_track_show_select_takes_the_box_drawn_with_the_mouse(xdisplay, monkeypa
             xdotool("key", "Return")
         except BaseException as exc:  # the run must end: cancel the selection, then fail with the reason
             failed.append(exc)
-            _cancel(xdisplay)
+            _cancel()
 
     t = threading.Thread(target=user, daemon=True)
     t.start()
@@ -272,6 +283,7 @@ def test_track_show_select_takes_the_box_drawn_with_the_mouse(xdisplay, monkeypa
 
 
 def test_select_cancelled_with_escape_writes_nothing(xdisplay, monkeypatch, tmp_path, capfd, stub):
+    need_xdotool()
     use_camera(monkeypatch, PacedCapture(n=100))
     failed: list[BaseException] = []
 
@@ -282,7 +294,7 @@ def test_select_cancelled_with_escape_writes_nothing(xdisplay, monkeypatch, tmp_
             xdotool("mousemove", "--sync", str(x0 + 20), str(y0 + 20), "key", "Escape")
         except BaseException as exc:  # the run must end: cancel, then fail with the reason
             failed.append(exc)
-            _cancel(xdisplay)
+            _cancel()
 
     t = threading.Thread(target=user, daemon=True)
     t.start()
@@ -296,6 +308,7 @@ def test_select_cancelled_with_escape_writes_nothing(xdisplay, monkeypatch, tmp_
 
 
 def test_q_in_the_window_ends_the_run_and_keeps_what_was_tracked(xdisplay, monkeypatch, tmp_path, capfd, stub):
+    need_xdotool()
     use_camera(monkeypatch, PacedCapture(n=3000))
 
     def hook(k):
