@@ -85,16 +85,22 @@ def test_one_naming_rule_for_variants():
 #: AVX-512 or AVX2 kernels by the CPU's flags (no variable caps them), and oneDNN's bfloat16
 #: products differ without units; an AVX2 EPYC put caf-plus-0.2's boxes up to 1.49 px from its
 #: fixture (issue 27). There such presets are held to the same track and accuracy, not to the bit.
-def _exact_here(name: str) -> bool:
-    """Whether this CPU does ``name``'s arithmetic as the recording's did: PyTorch and NumPy on one
-    thread round alike on every x86 width (caf and caf-plus-0.1); with the Siamese network (and
-    bfloat16 products) the recording's vector width and units are needed."""
-    a = CAFConfig.preset(name).autoencoder
-    if "siamese" not in CAFConfig.preset(name).classifiers and a.precision == a.tune_precision == "float32":
-        return True
+def _needs(name: str) -> tuple[bool, bool]:
+    """``(AVX-512, bfloat16 units)``: what this CPU needs to do ``name``'s arithmetic as the
+    recording's did. PyTorch and NumPy on one thread round alike on every x86 width (caf and
+    caf-plus-0.1: neither); with the Siamese network (and bfloat16 products) the recording's vector
+    width (and units) are needed."""
+    cfg = CAFConfig.preset(name)
+    a = cfg.autoencoder
+    if "siamese" not in cfg.classifiers and a.precision == a.tune_precision == "float32":
+        return False, False
     # "auto" was bfloat16 where the fixtures were recorded: the same boxes need the units in use
-    bf16 = any(p != "float32" for p in (a.precision, a.tune_precision))
-    return "avx512f" in cpu_flags() and (not bf16 or bfloat16_is_native())
+    return True, any(p != "float32" for p in (a.precision, a.tune_precision))
+
+
+def _exact_here(name: str) -> bool:
+    avx512, units = _needs(name)
+    return (not avx512 or "avx512f" in cpu_flags()) and (not units or bfloat16_is_native())
 
 
 #: each preset's boxes on the clip, tracked once for the two fixture tests
@@ -129,8 +135,7 @@ def test_every_preset_gives_its_fixtures_boxes(clip, name):
     if not _exact_here(name):
         from caftrack.foundation.cpu import features_line
 
-        a = CAFConfig.preset(name).autoencoder
-        need = "AVX-512 with bfloat16 units" if "float32" not in (a.precision, a.tune_precision) else "AVX-512"
+        need = "AVX-512 with bfloat16 units" if _needs(name)[1] else "AVX-512"
         pytest.skip(f"{name}: its fixture's arithmetic needs {need} (the recording's); {features_line()}")
     got, want = _tracked(clip, name)
     assert got.shape == want.shape
