@@ -63,3 +63,14 @@ def test_the_venv_the_tests_run_in_matches_the_constraints():
     differ = {n: (v, p.get(n)) for n, v in installed.items() if p.get(n) != v.split("+")[0]}
     assert not differ, f"installed versions not in constraints.txt (name: installed, pinned): {differ}"
     assert version("opencv-contrib-python-headless") == p["opencv-contrib-python-headless"]
+
+
+def test_the_package_says_the_version_pyproject_gives_it():
+    """``caftrack.__version__`` (written into every benchmark job's fingerprint and the reports) is
+    pyproject.toml's version (0.10 had shipped saying 0.9.0)."""
+    import tomllib
+
+    import caftrack
+
+    project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["version"]
+    assert caftrack.__version__ == project

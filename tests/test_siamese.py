@@ -362,6 +362,101 @@ def test_local_first_tries_the_own_track_before_the_whole_frame_search():
     assert recovery.search(view, [finder], previous).center == (5.0, 5.0) and finder.calls == ["track"]
 
 
+def test_last_seen_searches_where_the_target_was_last_confident():
+    """recovery.last_seen: while lost, the finder also searches at the last estimate whose
+    confidence was at or above the threshold (its centre and size, not the drifted estimate's),
+    under the whole-frame find's bar; the best passing find wins; off, it is never asked."""
+    from caftrack.classifiers.base import Classifier, Proposal
+    from caftrack.patches.warping import state_to_box
+    from caftrack.tracking.config import RecoveryConfig
+    from caftrack.tracking.recovery import Recovery
+
+    class Finder(Classifier):
+        def __init__(self, near):
+            self.presence, self.near, self.calls = 0.2, near, []
+
+        def redetect(self, view, size, max_crops):
+            self.calls.append(("frame", tuple(round(v, 6) for v in size)))
+            return Proposal((70.0, 50.0), 0.5, 0.1, score=0.55)
+
+        def search_at(self, view, center, size):
+            self.calls.append(("at", tuple(round(v, 6) for v in center), tuple(round(v, 6) for v in size)))
+            return Proposal(center, 0.5, 0.1, score=self.near)
+
+    seen, later, drifted = (box_to_state(b) for b in ((10.0, 12.0, 20.0, 30.0), (14.0, 12.0, 22.0, 30.0),
+                                                        (40.0, 30.0, 60.0, 50.0)))
+    view = FrameView(np.zeros((60, 80), np.uint8), 9)
+
+    def search(near, **settings):
+        recovery = Recovery(RecoveryConfig(enabled=True, threshold=0.5, frames=2, min_score=0.5, gain=2.0,
+                                           **settings))
+        recovery.observe(0.9, seen)
+        recovery.observe(0.5, later)  # at the threshold: still seen
+        recovery.observe(0.1, drifted)  # below: not kept
+        recovery.observe(0.2, drifted)
+        finder = Finder(near)
+        find = recovery.search(view, [finder], drifted)
+        return (None if find is None else find.score), finder.calls
+
+    cx, cy = (float(v) for v in later[:2])
+    size = tuple(round(v, 6) for v in state_to_box(drifted)[2:])
+    assert search(0.8, last_seen=True) == (0.8, [("frame", size), ("at", (round(cx, 6), round(cy, 6)), (22.0, 30.0))])
+    assert search(0.52, last_seen=True)[0] == 0.55  # both pass: the higher score
+    assert search(0.45, last_seen=True)[0] == 0.55  # below min_score: not a find
+    assert search(0.8) == (0.55, [("frame", size)])  # off
+    recovery = Recovery(RecoveryConfig(enabled=True, threshold=0.5, frames=1, last_seen=True))
+    recovery.observe(0.1, drifted)  # never seen confidently: nowhere to look
+    finder = Finder(0.9)
+    recovery.search(view, [finder], drifted)
+    assert [c[0] for c in finder.calls] == ["frame"]
+
+
+def test_search_at_finds_a_small_target_the_enlarged_whole_frame_search_misses():
+    """A small car (29 x 23 px) in a large frame (1024 x 544): covering the frame in 16 crops
+    enlarges the whole-frame search to about twice the car's size, where the network scores the
+    car lower; one crop at the car's own size where it was last seen finds it, on the car."""
+    car = cv2.imread(str(CLIP / "img" / "0001.jpg"))[125:148, 72:101]
+    rng = np.random.default_rng(3)
+    noise = rng.integers(0, 256, (544 // 16, 1024 // 16, 3), dtype=np.uint8)
+    bg = (cv2.resize(noise, (1024, 544), interpolation=cv2.INTER_CUBIC) * 0.5 + 60).astype(np.uint8)
+    frames, boxes = [], []
+    for x, y in ((500, 260), (506, 263)):
+        img = bg.copy()
+        img[y:y + 23, x:x + 29] = car
+        frames.append(img)
+        boxes.append((float(x), float(y), 29.0, 23.0))
+    clf = _siamese(frames[0], boxes[0], **{"siamese.readout": "margin"})
+    first = FrameView(frames[0], 1)
+    first.prediction = box_to_state(boxes[0])
+    clf.look(first)
+    seen = box_to_state(boxes[0])
+    at = clf.search_at(FrameView(frames[1], 2), (float(seen[0]), float(seen[1])), (29.0, 23.0))
+    wide = clf.redetect(FrameView(frames[1], 2), (29.0, 23.0), max_crops=16)
+    truth = box_to_state(boxes[1])[:2].numpy()
+    assert np.abs(np.array(at.center) - truth).max() < 3.0 and at.score > 0.8
+    assert wide is None or wide.score < 0.5  # below min_score: the whole-frame search has no find
+
+
+def test_caf_plus_finds_the_aerial_car_again_after_the_sign_has_passed(shared_dir):
+    """../shared/data/vehicles: a 21 x 26 px car in 1024 x 540 frames, hidden from about frame 26 to
+    40 by a sign that moves across it. caf-plus 0.10 follows the sign and never comes back; 0.11
+    (recovery.last_seen) searches where the car was last seen and tracks it to the end."""
+    from caftrack.bench.datasets import load_otb_sequence
+
+    root = shared_dir / "data" / "vehicles" / "sequences"
+    if not (root / "UAVDT-S0601").is_dir():
+        pytest.skip(f"{root / 'UAVDT-S0601'} not found")
+    seq = load_otb_sequence(root, "UAVDT-S0601")
+    frames = [seq.read_frame(i) for i in range(len(seq))]
+    gt = np.asarray(seq.ground_truth)
+    after = {}
+    for name in ("caf-plus-0.10", "caf-plus"):
+        boxes = np.array([r.box for r in _track(name, frames, seq.init_box)])
+        assert iou_many(boxes[:24], gt[:24]).mean() > 0.6, name  # both hold it before the sign
+        after[name] = iou_many(boxes[50:], gt[50:]).mean()
+    assert after["caf-plus"] > 0.6 and after["caf-plus-0.10"] < 0.1, after
+
+
 def test_the_siamese_own_track_is_nanotrack_itself():
     """With recovery.local_first the Siamese classifier steps NanoTrack's own state on every frame,
     apart from the fusion: it is caftrack's NanoTrack replica's state to the bit, frame by frame

@@ -59,7 +59,7 @@ def test_every_preset_file_is_complete_and_its_chain_resolves():
     # caf-plus is the newest caf-plus, a diff over the release before it
     newest = max((p for p in PRESETS.values() if p.name.startswith("caf-plus")),
                  key=lambda p: tuple(map(int, p.version.split("."))))
-    assert newest.name == "caf-plus" and PRESETS["caf-plus"].parent == "caf-plus-0.9"
+    assert newest.name == "caf-plus" and PRESETS["caf-plus"].parent == "caf-plus-0.10"
 
 
 @pytest.mark.parametrize("name", list(PRESETS))

@@ -18,7 +18,7 @@ from .foundation.errors import CaftrackError  # noqa: E402
 from .foundation.interface import Tracker, TrackResult  # noqa: E402
 from .tracking.config import CAFConfig  # noqa: E402
 
-__version__ = "0.9.0"
+__version__ = "0.11.0"
 
 __all__ = ["Box", "CAFConfig", "CAFTracker", "CaftrackError", "Tracker", "TrackResult", "__version__"]
 

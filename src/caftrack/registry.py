@@ -7,7 +7,7 @@ in brackets, the way pytracking's parameter files and run ids make variants with
     caf-average / caf-gray / caf-gradient
                                      its ablations (fixed 0.5/0.5; one network only)
     caf-plus                         the robust preset, CAFConfig.plus() (docs/caf-plus.md)
-    caf-plus-0.9, ..., caf-plus-0.1  the presets of earlier releases, each runnable as it shipped
+    caf-plus-0.10, ..., caf-plus-0.1 the presets of earlier releases, each runnable as it shipped
     caf-plus[motion.velocity=0,dcf.seed_fraction=0.2]
     caf[particles.num_particles=600] any CAFConfig key (section.field), values as Python literals
     opencv-csrt, opencv-kcf, ...     the OpenCV baselines (caftrack.baselines.opencv)

@@ -228,6 +228,12 @@ class Classifier:
         Classifiers that only look near the prediction return None."""
         return None
 
+    def search_at(self, view: FrameView, center: tuple[float, float], size: tuple[float, float]) -> Proposal | None:
+        """Optional (``recovery.last_seen``): one search for the target of ``size`` (w, h) around
+        ``center`` (0-based pixels), at that size; its best find with its ``score`` on the scale of
+        :meth:`redetect`'s, or ``None``. None by default."""
+        return None
+
     def track_find(self, view: FrameView) -> Proposal | None:
         """Optional (``recovery.local_first``): where the classifier's own track, kept apart from
         the fusion's estimate, has the target on this frame, with its ``score`` on the scale of

@@ -286,10 +286,17 @@ class SiameseClassifier(Classifier):
             peak = float(out.margin.max())
             if best is None or peak > best[0]:
                 best = (peak, out)
-        if best is None:
-            return None
-        margin, out = best
-        peak = self._confidence(margin)
+        return None if best is None else self._find(best[1])
+
+    def search_at(self, view, center, size):
+        """One search crop around ``center`` at the target's ``size`` (``recovery.last_seen``): its
+        best cell by the logit margin (no window, no penalty), as :meth:`redetect`'s."""
+        return self._find(self._search(view, (float(center[0]), float(center[1])), (float(size[0]), float(size[1]))))
+
+    def _find(self, out: SearchOutput) -> Proposal:
+        """The proposal at the best cell of a search by its logit margin, ``score`` its confidence
+        on the read-out's scale."""
+        peak = self._confidence(float(out.margin.max()))
         i, j = np.unravel_index(int(np.argmax(out.margin)), out.margin.shape)
         x, y, bw, bh = (float(v) for v in out.boxes[i, j])
         center = (x + bw / 2 - HALF, y + bh / 2 - HALF)

@@ -198,6 +198,13 @@ class RecoveryConfig(Section):
     #: gain over the presence applies: the track is continuous from the first frame, not a far
     #: place); None: the whole-frame search's rules
     local_score: float | None = setting(None, 0.0, 1.0, kind=float)
+    #: while lost, the classifiers that can (:meth:`~caftrack.classifiers.base.Classifier.search_at`:
+    #: the Siamese one) also search the place where the target was last seen (the last estimate
+    #: whose confidence was at or above ``threshold``) at the size it had there, with no
+    #: enlargement; its find is held to the whole-frame find's rules. An occluded target often
+    #: comes back where it went behind the occluder, and the whole-frame search enlarges its crops
+    #: to cover a large frame (a 21 x 26 px car in a 1024 x 540 frame is searched at 2.3 times its size)
+    last_seen: bool = setting(False)
     #: caf-plus 0.10 (issue 31, "target absent" as an answer): the tracker answers
     #: ``TrackResult.present = False`` on a frame whose confidence (the loss signal: the max fused
     #: confidence, times the ``fusion.signal`` classifier's) is below this, True elsewhere; it

@@ -22,6 +22,12 @@ before global, as DaSiamRPN's long-term mode). Its find is taken when it scores 
 ``local_score`` (caf-plus: 0, whenever lost; unset: the whole-frame rules above), and a whole-frame
 find then replaces it only if it scores at least ``gain`` times the track's score as well.
 
+With ``last_seen`` the same classifiers also search the place where the target was last seen
+(the last estimate at or above ``threshold``) at the size it had there
+(:meth:`caftrack.classifiers.base.Classifier.search_at`), under the whole-frame find's rules: an
+occluded target tends to come back where it went behind the occluder, and on a large frame the
+whole-frame search's crops are enlarged beyond a small target's scale.
+
 While lost, the update policy learns nothing when ``update.pause_when_lost`` is set (caf-plus),
 so that the models are not taught the occluder or the background.
 """
@@ -43,6 +49,8 @@ class Recovery:
     def __init__(self, settings: RecoveryConfig):
         self.settings = settings
         self.low = 0  # frames in a row with the fused confidence below the threshold
+        #: the last estimate whose confidence was at or above the threshold (``last_seen``)
+        self.seen: torch.Tensor | None = None
 
     @property
     def lost(self) -> bool:
@@ -66,11 +74,19 @@ class Recovery:
                 bar = max(bar, s.gain * local.score)
             if bar > 1.0:  # a find's score is a confidence in [0, 1]: none could pass, so no search
                 continue
-            p = c.redetect(view, size, s.max_crops)
-            if p is not None and p.score is not None and p.score >= bar:
-                finds.append(p)
+            candidates = [c.redetect(view, size, s.max_crops)]
+            if s.last_seen and self.seen is not None:
+                candidates.append(c.search_at(view, (float(self.seen[0]), float(self.seen[1])),
+                                              state_to_box(self.seen)[2:]))
+            finds += [p for p in candidates if p is not None and p.score is not None and p.score >= bar]
         return max(finds, key=lambda p: float(p.score or 0.0)) if finds else None
 
-    def observe(self, confidence: float) -> None:
-        """The frame's confidence (the signal of loss)."""
-        self.low = self.low + 1 if confidence < self.settings.threshold else 0
+    def observe(self, confidence: float, estimate: torch.Tensor | None = None) -> None:
+        """The frame's confidence (the signal of loss) and its estimate (kept as the place last
+        seen while the confidence is at or above the threshold)."""
+        if confidence < self.settings.threshold:
+            self.low += 1
+        else:
+            self.low = 0
+            if estimate is not None:
+                self.seen = estimate.clone()

@@ -210,7 +210,7 @@ class CAFTracker(Tracker):
         step = LearnStep(float(fused.max()) < self.config.update.threshold, states,
                          None if self._refiners else best, confidence)
         updated = self._learn(view, estimate, step, running)
-        self._recovery.observe(confidence)
+        self._recovery.observe(confidence, estimate)
         self._motion.observe(previous, estimate)
         self._estimate = estimate
         clock.lap("learn")
