@@ -31,8 +31,10 @@ import torch
 from ..foundation.errors import ConfigError
 from ..foundation.settings import Section, setting
 from ..networks.hog import fhog
-from ..patches.warping import box_to_state
+from ..patches.warping import box_to_state, state_to_box
 from .base import Classifier, Proposal
+from .color_model import ColorModel, is_gray
+from .reliable_filter import box_mask, channel_reliability, csr_filter, reliability_mask
 from .running_average import ReferencePeak, blend
 from .search_window import SearchWindow, TargetWindows, WindowConfig
 
@@ -49,6 +51,17 @@ class CorrelationFilterConfig(Section):
     #: seed_std x sqrt(w h) (docs/caf-plus.md, lever 2)
     seed_fraction: float = setting(0.0, 0.0, 1.0)
     seed_std: float = setting(0.05, 0.0, 10.0)
+    #: how the filter is learned: "dsst" (the closed form above, running averages of its numerator
+    #: and denominator) or "csr" (CSR-DCF, channel and spatial reliability, OpenCV CSRT's method:
+    #: :mod:`caftrack.classifiers.reliable_filter`)
+    solver: str = setting("dsst", choices=("dsst", "csr"))
+    #: "csr": the spatial reliability map, "segment" (the target's box, within it the cells its
+    #: colour histograms call target), "box" (the box alone) or "all" (every cell: no constraint)
+    csr_mask: str = setting("segment", choices=("segment", "box", "all"))
+    csr_iterations: int = setting(4, 0, 100)  # "csr": ADMM iterations (the paper's and CSRT's 4)
+    csr_channel_weights: bool = setting(True)  # "csr": channels weighted by their reliability
+    #: "csr" with the "segment" mask: rate of the segmentation's histograms (CSRT's histogram_lr)
+    csr_histogram_rate: float = setting(0.04, 0.0, 1.0)
 
 
 def window_features(patch: np.ndarray, cell: int) -> np.ndarray:
@@ -156,6 +169,38 @@ class CorrelationFilter:
         return np.clip(vals / self.peak_reference.value, 0.0, 1.0)
 
 
+class ReliableCorrelationFilter(CorrelationFilter):
+    """:class:`CorrelationFilter` learned by CSR-DCF (:mod:`caftrack.classifiers.reliable_filter`):
+    the same features, window, label, peak and read-out; each channel's filter spatially
+    constrained to ``mask`` (the sample's spatial reliability map, set before each learning),
+    the channels' responses weighted by their reliability."""
+
+    def __init__(self, *args, iterations: int = 4, channel_weights: bool = True, **kwargs):
+        super().__init__(*args, **kwargs)
+        self.iterations = iterations
+        self.channel_weights = channel_weights
+        self.h: np.ndarray | None = None  # (Hc, Wc//2+1, C) filter spectra
+        self.w: np.ndarray | None = None  # (C,) channel weights
+        #: the mask :meth:`learn_spectrum` uses (set by the classifier before each learning)
+        self.mask: np.ndarray | None = None
+
+    def learn_spectrum(self, xf: np.ndarray, rate: float) -> None:
+        mask = self.mask if self.mask is not None else np.ones(self.shape)
+        h = csr_filter(xf, self.yf, mask, self.iterations)
+        c = xf.shape[-1]
+        w = channel_reliability(xf, h, self.shape) if self.channel_weights else np.full(c, 1.0 / c)
+        self.h = blend(self.h, h, rate)
+        weights = blend(self.w, w, rate)
+        self.w = weights / weights.sum()
+
+    def response(self, patch: np.ndarray) -> np.ndarray:
+        if self.h is None or self.w is None:
+            raise RuntimeError("learn() before response()")
+        zf = self._last_zf = self._spectrum(patch)
+        rf = (zf * np.conj(self.h) * self.w).sum(-1)
+        return np.fft.fftshift(np.fft.irfft2(rf, s=self.shape))
+
+
 def _parabola(left: float, mid: float, right: float) -> float:
     """Offset of the vertex of the parabola through three equally spaced samples, in [-0.5, 0.5]."""
     den = left - 2 * mid + right
@@ -191,9 +236,41 @@ class CorrelationFilterClassifier(Classifier):
         window = self.windows.around(_center(box), 1.0)
         kx, ky = window.scale
         c = win.cell
-        self.filter = CorrelationFilter(self.windows.template, (box[2] * kx / c, box[3] * ky / c), c,
-                                        s.sigma_factor, s.lam)
-        self.filter.learn(view.cut(window))
+        cells = (box[2] * kx / c, box[3] * ky / c)
+        self.segmentation: ColorModel | None = None
+        if s.solver == "csr":
+            self.filter = ReliableCorrelationFilter(self.windows.template, cells, c, s.sigma_factor, s.lam,
+                                                    iterations=s.csr_iterations,
+                                                    channel_weights=s.csr_channel_weights)
+            if s.csr_mask == "segment":
+                self.segmentation = ColorModel(color=not is_gray(view.image), inner=0.0)
+                self.segmentation.learn(view.cut(window), window, box)
+        else:
+            self.filter = CorrelationFilter(self.windows.template, cells, c, s.sigma_factor, s.lam)
+        patch = view.cut(window)
+        self._set_mask(patch, window, box, (0.0, 0.0))
+        self.filter.learn(patch)
+
+    def _set_mask(self, patch: np.ndarray, window: SearchWindow, box, shift: tuple[float, float]) -> None:
+        """``dcf.solver = "csr"``: the spatial reliability map of the sample about to be learned, the
+        target's ``box`` (image) in ``window``, whose ``patch`` has the target ``shift`` template
+        pixels off its centre (learned with that shift undone: the map is centred)."""
+        if not isinstance(self.filter, ReliableCorrelationFilter):
+            return
+        mode = self.config.dcf.csr_mask
+        if mode == "all":
+            self.filter.mask = None
+            return
+        tw, th = self.windows.template
+        kx, ky = window.scale
+        cell = self.config.window.cell
+        box_cells = box_mask(self.filter.shape, cell, ((tw - 1) / 2, (th - 1) / 2), (box[2] * kx, box[3] * ky))
+        probability = None
+        if self.segmentation is not None:
+            shifted = np.array([[1, 0, -shift[0]], [0, 1, -shift[1]]], np.float32)  # the target to the centre
+            probability = cv2.warpAffine(self.segmentation.probability(patch).astype(np.float32), shifted,
+                                         (tw, th), flags=cv2.INTER_NEAREST, borderValue=0.0)
+        self.filter.mask = reliability_mask(box_cells, probability, cell)
 
     def look(self, view):
         assert view.prediction is not None
@@ -209,14 +286,28 @@ class CorrelationFilterClassifier(Classifier):
 
     def learn(self, view, estimate, step):
         rate = self.config.dcf.learning_rate
+        box = state_to_box(estimate)
         if self.config.window.learn_from_look:  # the look's window, shifted to the estimate
             uv = self.window.to_template(estimate[None, :2].numpy().astype(np.float64))[0]
             tw, th = self.windows.template
-            self.filter.learn_last_look((uv[0] - (tw - 1) / 2, uv[1] - (th - 1) / 2), rate)
+            shift = (uv[0] - (tw - 1) / 2, uv[1] - (th - 1) / 2)
+            self._learn_mask(view.cut(self.window), self.window, box, shift)
+            self.filter.learn_last_look(shift, rate)
         else:
-            self.filter.learn(view.cut(self.windows.at(estimate)), rate)
+            window = self.windows.at(estimate)
+            patch = view.cut(window)
+            self._learn_mask(patch, window, box, (0.0, 0.0))
+            self.filter.learn(patch, rate)
         self.filter.peak_reference.follow(self.peak_value)
         return False
+
+
+    def _learn_mask(self, patch: np.ndarray, window: SearchWindow, box, shift: tuple[float, float]) -> None:
+        """``dcf.solver = "csr"``: the frame's spatial reliability map, then the segmentation's
+        histograms learn the estimate's ``box`` in ``window`` (nothing for "dsst")."""
+        self._set_mask(patch, window, box, shift)
+        if self.segmentation is not None:
+            self.segmentation.learn(patch, window, box, self.config.dcf.csr_histogram_rate)
 
 
 def _center(box) -> tuple[float, float]:
