@@ -60,7 +60,7 @@ def test_generated_reports_are_not_tracked():
         pytest.skip("not a git checkout")
     tracked = subprocess.run(["git", "ls-files", "docs/results"], cwd=ROOT, capture_output=True, text=True,
                              check=True).stdout.split()
-    assert 0 < len(tracked) <= 60
+    assert 0 < len(tracked) <= 80  # a bound on what is kept by hand (61 in 0.11): not a dump of a run
     generated = [p for p in tracked if p.endswith((".html", ".png", ".jpg", ".csv", ".json"))]
     assert not generated, generated[:5]
     assert "docs/results/README.md" in tracked
