@@ -12,7 +12,9 @@ import pytest
 
 from caftrack.bench.datasets import load_folder_sequence
 from caftrack.classifiers.correlation_filter import CorrelationFilter, ReliableCorrelationFilter, gaussian_label
-from caftrack.classifiers.reliable_filter import box_mask, channel_reliability, csr_filter, reliability_mask
+from caftrack.classifiers.reliable_filter import (SpatialReliability, box_mask, channel_reliability, csr_filter,
+                                                  reliability_mask)
+from caftrack.classifiers.search_window import SearchWindow
 from caftrack.foundation.boxes import iou_many
 from caftrack.foundation.errors import ConfigError
 from caftrack.registry import make_tracker
@@ -43,16 +45,45 @@ def test_without_a_constraint_and_iterations_the_filter_is_the_closed_form():
     np.testing.assert_allclose(hf, closed, rtol=1e-9, atol=1e-12)
 
 
-def test_the_filter_is_zero_outside_its_mask_and_admm_fits_better_than_masking():
+def _masked_least_squares(xf: np.ndarray, yf: np.ndarray, mask: np.ndarray, lam: float) -> np.ndarray:
+    """The minimiser of :func:`_objective` over filters zero outside ``mask``, channel by channel: a
+    real least-squares problem in the mask's cell values (each cell's unit impulse one column)."""
+    cells = np.argwhere(mask > 0)
+    out = np.zeros_like(xf)
+    for c in range(xf.shape[-1]):
+        fit, reg = [], []
+        for i, j in cells:
+            e = np.zeros(mask.shape)
+            e[i, j] = 1.0
+            spectrum = np.fft.rfft2(e)
+            fit.append((xf[..., c] * np.conj(spectrum)).ravel())
+            reg.append(np.sqrt(lam) * spectrum.ravel())
+        a = np.vstack([np.array(fit).T, np.array(reg).T])
+        b = np.concatenate([yf.ravel(), np.zeros(yf.size)])
+        values = np.linalg.lstsq(np.vstack([a.real, a.imag]), np.concatenate([b.real, b.imag]), rcond=None)[0]
+        h = np.zeros(mask.shape)
+        h[mask > 0] = values
+        out[..., c] = np.fft.rfft2(h)
+    return out
+
+
+def test_the_filter_is_zero_outside_its_mask_and_admm_reaches_the_constrained_optimum():
+    """The constrained problem solved directly (least squares over the mask's cells) against ADMM:
+    every iterate is zero outside the mask; the fit improves with each iteration count and ends
+    within 2% of the optimum (the ADMM weighs the full spectrum, the direct solve the half one
+    rfft keeps), the default 4 iterations within 15%."""
     xf, yf = _sample(1)
     mask = box_mask(SHAPE, 4, (31.5, 23.5), (24.0, 16.0))
     assert 0 < mask.sum() < mask.size
-    start, solved = (csr_filter(xf, yf, mask, iterations=k) for k in (0, 4))
-    for hf in (start, solved):
+    best = _objective(xf, yf, _masked_least_squares(xf, yf, mask, 0.05), 0.05)
+    ratios = []
+    for k in (0, 1, 2, 4, 8, 100):
+        hf = csr_filter(xf, yf, mask, iterations=k)
         h = np.fft.irfft2(hf, s=SHAPE, axes=(0, 1))
         assert np.abs(h[mask == 0]).max() < 1e-12 and np.abs(h[mask == 1]).max() > 1e-3
-    # the closed form, masked afterwards, is what ADMM starts from; its iterations fit the label better
-    assert _objective(xf, yf, solved, 0.05) < 0.9 * _objective(xf, yf, start, 0.05)
+        ratios.append(_objective(xf, yf, hf, 0.05) / best)
+    assert all(a > b for a, b in zip(ratios, ratios[1:])), ratios
+    assert ratios[0] > 1.3 and ratios[3] < 1.15 and ratios[-1] < 1.02, ratios
 
 
 def test_box_mask_takes_the_cells_whose_centres_are_in_the_box():
@@ -113,6 +144,31 @@ def test_the_reliable_filter_finds_the_car_where_it_moved(masked):
     assert f.w is not None and f.w.sum() == pytest.approx(1.0) and (f.w >= 0).all()
 
 
+def test_the_segmentation_map_is_centred_on_the_target_whatever_its_shift():
+    """SpatialReliability("segment"): a red car-sized block on gray; the map of a window whose block
+    sits (8, 4) px right and down of its centre, given that shift, is the map of the centred window:
+    the block's cells inside the box, centred; "box" gives the box, "all" no map."""
+    def window(dx=0, dy=0):
+        img = np.full((64, 64, 3), 120, np.uint8)
+        img[24 + dy:40 + dy, 20 + dx:44 + dx] = (0, 0, 230)  # 24 x 16 px, centred at (31.5, 31.5) + shift
+        return img
+
+    win = SearchWindow((31.5, 31.5), (64.0, 64.0), (64, 64))
+    box = (16.0, 22.0, 32.0, 20.0)  # the target's box: the block and a margin of gray around it
+    rel = SpatialReliability("segment", True, 0.04)
+    rel.start(window(), win, box)
+    centred = rel.mask(window(), win, box, (0.0, 0.0), (16, 16), 4)
+    moved = rel.mask(window(8, 4), win, box, (8.0, 4.0), (16, 16), 4)
+    boxed = box_mask((16, 16), 4, (31.5, 31.5), (32.0, 20.0))
+    np.testing.assert_array_equal(moved, centred)
+    assert 0 < centred.sum() < boxed.sum() and (centred <= boxed).all()
+    rows, cols = np.nonzero(centred)
+    assert (rows.min(), rows.max(), cols.min(), cols.max()) == (6, 9, 5, 10)  # the block's cells
+    np.testing.assert_array_equal(SpatialReliability("box", True, 0.04).mask(window(), win, box, (0, 0), (16, 16), 4),
+                                  boxed)
+    assert SpatialReliability("all", True, 0.04).mask(window(), win, box, (0, 0), (16, 16), 4) is None
+
+
 @pytest.fixture(scope="module")
 def clip():
     seq = load_folder_sequence(CLIP / "img", CLIP / "groundtruth_rect.txt", name="CarDark-100")
@@ -133,3 +189,5 @@ def test_caf_plus_with_the_reliable_filter_tracks_the_clip_and_is_deterministic(
     assert iou_many(a, gt).mean() > 0.6
     with pytest.raises(ConfigError, match="dcf.csr_mask must be one of"):
         make_tracker("caf-plus[dcf.solver=csr,dcf.csr_mask=ellipse]")
+    with pytest.raises(ConfigError, match="dcf.lam is the DSST solver's"):
+        make_tracker("caf-plus[dcf.solver=csr,dcf.lam=0.01]")

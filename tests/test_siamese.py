@@ -437,10 +437,25 @@ def test_search_at_finds_a_small_target_the_enlarged_whole_frame_search_misses()
     assert wide is None or wide.score < 0.5  # below min_score: the whole-frame search has no find
 
 
+def test_the_tracker_keeps_the_last_confident_estimate_as_the_place_last_seen():
+    """The tracker hands each frame's estimate to recovery: the place last seen is the first box
+    until a frame is confident, then the last confident frame's estimate."""
+    frames, boxes = _scene(_path()[:6])
+    tracker = make_tracker("caf-plus", seed=0, threads=1)
+    tracker.init(frames[0], boxes[0])
+    assert torch.equal(tracker._recovery.seen, box_to_state(boxes[0]))
+    for f in frames[1:]:
+        result = tracker.update(f)
+        assert result.confidence >= tracker.config.recovery.threshold  # the car is there
+        assert torch.equal(tracker._recovery.seen, tracker._estimate)
+
+
+@pytest.mark.slow
 def test_caf_plus_finds_the_aerial_car_again_after_the_sign_has_passed(shared_dir):
     """../shared/data/vehicles: a 21 x 26 px car in 1024 x 540 frames, hidden from about frame 26 to
     40 by a sign that moves across it. caf-plus 0.10 follows the sign and never comes back; 0.11
-    (recovery.last_seen) searches where the car was last seen and tracks it to the end."""
+    (recovery.last_seen) searches where the car was last seen and tracks it to the end. The
+    contrast is the point: both halves are asserted, 0.10's failure as well as 0.11's hold."""
     from caftrack.bench.datasets import load_otb_sequence
 
     root = shared_dir / "data" / "vehicles" / "sequences"

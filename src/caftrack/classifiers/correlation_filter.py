@@ -1,5 +1,8 @@
 """A discriminative correlation filter (DCF) on HOG + intensity: the third classifier of ``caf-plus``.
 
+Two ways to learn it (``dcf.solver``): "dsst", below, and "csr", CSR-DCF's channel and spatial
+reliability (:class:`ReliableCorrelationFilter`, :mod:`caftrack.classifiers.reliable_filter`).
+
 The filter is the multi-channel linear ridge regression of MOSSE / DSST (Bolme et al. CVPR
 2010; Danelljan et al. BMVC 2014), solved per frequency in the Fourier domain:
 
@@ -33,8 +36,8 @@ from ..foundation.settings import Section, setting
 from ..networks.hog import fhog
 from ..patches.warping import box_to_state, state_to_box
 from .base import Classifier, Proposal
-from .color_model import ColorModel, is_gray
-from .reliable_filter import box_mask, channel_reliability, csr_filter, reliability_mask
+from .color_model import is_gray
+from .reliable_filter import SpatialReliability, channel_reliability, csr_filter
 from .running_average import ReferencePeak, blend
 from .search_window import SearchWindow, TargetWindows, WindowConfig
 
@@ -53,7 +56,7 @@ class CorrelationFilterConfig(Section):
     seed_std: float = setting(0.05, 0.0, 10.0)
     #: how the filter is learned: "dsst" (the closed form above, running averages of its numerator
     #: and denominator) or "csr" (CSR-DCF, channel and spatial reliability, OpenCV CSRT's method:
-    #: :mod:`caftrack.classifiers.reliable_filter`)
+    #: :mod:`caftrack.classifiers.reliable_filter`; its lambda is the paper's, so ``lam`` stays unset)
     solver: str = setting("dsst", choices=("dsst", "csr"))
     #: "csr": the spatial reliability map, "segment" (the target's box, within it the cells its
     #: colour histograms call target), "box" (the box alone) or "all" (every cell: no constraint)
@@ -132,12 +135,17 @@ class CorrelationFilter:
 
     def response(self, patch: np.ndarray) -> np.ndarray:
         """``(Hc, Wc)`` response to ``patch``, shifted so that zero displacement is at (Hc//2, Wc//2)."""
-        if self.a is None or self.b is None:
-            raise RuntimeError("learn() before response()")
-        zf = self._last_zf = self._spectrum(patch)
-        rf = (self.a * zf).sum(-1) / (self.b + self.lam)
+        zf = self._spectrum(patch)
+        rf = self._combine(zf)
+        self._last_zf = zf
         r = np.fft.irfft2(rf, s=self.shape)
         return np.fft.fftshift(r)
+
+    def _combine(self, zf: np.ndarray) -> np.ndarray:
+        """The response's spectrum for the features' spectra ``zf``: ``sum_c A_c Z_c / (B + lambda)``."""
+        if self.a is None or self.b is None:
+            raise RuntimeError("learn() before response()")
+        return (self.a * zf).sum(-1) / (self.b + self.lam)
 
     def peak(self, response: np.ndarray, window: SearchWindow) -> tuple[np.ndarray, float]:
         """Image position ``(x, y)`` of the response's maximum (sub-cell by a parabola fit) and its value."""
@@ -193,12 +201,11 @@ class ReliableCorrelationFilter(CorrelationFilter):
         weights = blend(self.w, w, rate)
         self.w = weights / weights.sum()
 
-    def response(self, patch: np.ndarray) -> np.ndarray:
+    def _combine(self, zf: np.ndarray) -> np.ndarray:
+        """``sum_c w_c Z_c conj(H_c)`` (the correlation convention of :mod:`.reliable_filter`)."""
         if self.h is None or self.w is None:
             raise RuntimeError("learn() before response()")
-        zf = self._last_zf = self._spectrum(patch)
-        rf = (zf * np.conj(self.h) * self.w).sum(-1)
-        return np.fft.fftshift(np.fft.irfft2(rf, s=self.shape))
+        return (zf * np.conj(self.h) * self.w).sum(-1)
 
 
 def _parabola(left: float, mid: float, right: float) -> float:
@@ -225,6 +232,9 @@ class CorrelationFilterClassifier(Classifier):
         if settings.dcf.seed_fraction > 0 and name not in classifiers:
             raise ConfigError("dcf.seed_fraction > 0 seeds particles at the correlation filter's peak: "
                               f"add {name!r} to classifiers")
+        if settings.dcf.solver == "csr" and settings.dcf.lam != CorrelationFilterConfig().lam:
+            raise ConfigError("dcf.lam is the DSST solver's regularisation; dcf.solver=csr uses the paper's "
+                              "lambda = mu / 100 (caftrack.classifiers.reliable_filter)")
 
     @classmethod
     def seed_fraction(cls, settings):
@@ -237,40 +247,31 @@ class CorrelationFilterClassifier(Classifier):
         kx, ky = window.scale
         c = win.cell
         cells = (box[2] * kx / c, box[3] * ky / c)
-        self.segmentation: ColorModel | None = None
+        patch = view.cut(window)
+        #: dcf.solver = "csr": the spatial reliability of each training sample (None: "dsst")
+        self.reliability: SpatialReliability | None = None
         if s.solver == "csr":
             self.filter = ReliableCorrelationFilter(self.windows.template, cells, c, s.sigma_factor, s.lam,
                                                     iterations=s.csr_iterations,
                                                     channel_weights=s.csr_channel_weights)
-            if s.csr_mask == "segment":
-                self.segmentation = ColorModel(color=not is_gray(view.image), inner=0.0)
-                self.segmentation.learn(view.cut(window), window, box)
+            self.reliability = SpatialReliability(s.csr_mask, not is_gray(view.image), s.csr_histogram_rate)
+            self.reliability.start(patch, window, box)
+            self._reliability_map(patch, window, box, (0.0, 0.0), learn=False)
         else:
             self.filter = CorrelationFilter(self.windows.template, cells, c, s.sigma_factor, s.lam)
-        patch = view.cut(window)
-        self._set_mask(patch, window, box, (0.0, 0.0))
         self.filter.learn(patch)
 
-    def _set_mask(self, patch: np.ndarray, window: SearchWindow, box, shift: tuple[float, float]) -> None:
-        """``dcf.solver = "csr"``: the spatial reliability map of the sample about to be learned, the
-        target's ``box`` (image) in ``window``, whose ``patch`` has the target ``shift`` template
-        pixels off its centre (learned with that shift undone: the map is centred)."""
-        if not isinstance(self.filter, ReliableCorrelationFilter):
+    def _reliability_map(self, patch: np.ndarray, window: SearchWindow, box, shift: tuple[float, float],
+                         learn: bool = True) -> None:
+        """``dcf.solver = "csr"``: the spatial reliability map of the sample about to be learned
+        (:meth:`~caftrack.classifiers.reliable_filter.SpatialReliability.mask`, from the histograms
+        before this frame's), then (``learn``) its histograms learn the sample; nothing for "dsst"."""
+        if self.reliability is None:
             return
-        mode = self.config.dcf.csr_mask
-        if mode == "all":
-            self.filter.mask = None
-            return
-        tw, th = self.windows.template
-        kx, ky = window.scale
-        cell = self.config.window.cell
-        box_cells = box_mask(self.filter.shape, cell, ((tw - 1) / 2, (th - 1) / 2), (box[2] * kx, box[3] * ky))
-        probability = None
-        if self.segmentation is not None:
-            shifted = np.array([[1, 0, -shift[0]], [0, 1, -shift[1]]], np.float32)  # the target to the centre
-            probability = cv2.warpAffine(self.segmentation.probability(patch).astype(np.float32), shifted,
-                                         (tw, th), flags=cv2.INTER_NEAREST, borderValue=0.0)
-        self.filter.mask = reliability_mask(box_cells, probability, cell)
+        assert isinstance(self.filter, ReliableCorrelationFilter)
+        self.filter.mask = self.reliability.mask(patch, window, box, shift, self.filter.shape, self.config.window.cell)
+        if learn:
+            self.reliability.learn(patch, window, box)
 
     def look(self, view):
         assert view.prediction is not None
@@ -291,23 +292,15 @@ class CorrelationFilterClassifier(Classifier):
             uv = self.window.to_template(estimate[None, :2].numpy().astype(np.float64))[0]
             tw, th = self.windows.template
             shift = (uv[0] - (tw - 1) / 2, uv[1] - (th - 1) / 2)
-            self._learn_mask(view.cut(self.window), self.window, box, shift)
+            self._reliability_map(view.cut(self.window), self.window, box, shift)
             self.filter.learn_last_look(shift, rate)
         else:
             window = self.windows.at(estimate)
             patch = view.cut(window)
-            self._learn_mask(patch, window, box, (0.0, 0.0))
+            self._reliability_map(patch, window, box, (0.0, 0.0))
             self.filter.learn(patch, rate)
         self.filter.peak_reference.follow(self.peak_value)
         return False
-
-
-    def _learn_mask(self, patch: np.ndarray, window: SearchWindow, box, shift: tuple[float, float]) -> None:
-        """``dcf.solver = "csr"``: the frame's spatial reliability map, then the segmentation's
-        histograms learn the estimate's ``box`` in ``window`` (nothing for "dsst")."""
-        self._set_mask(patch, window, box, shift)
-        if self.segmentation is not None:
-            self.segmentation.learn(patch, window, box, self.config.dcf.csr_histogram_rate)
 
 
 def _center(box) -> tuple[float, float]:

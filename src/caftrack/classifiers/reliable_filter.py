@@ -31,7 +31,11 @@ as the window (the target at its centre) and the mask applies to it directly.
 
 from __future__ import annotations
 
+import cv2
 import numpy as np
+
+from .color_model import ColorModel
+from .search_window import SearchWindow
 
 #: the paper's and CSRT's ADMM values
 ADMM_MU, ADMM_BETA, ADMM_MU_MAX = 5.0, 3.0, 20.0
@@ -87,7 +91,8 @@ def reliability_mask(box: np.ndarray, probability: np.ndarray | None, cell: int,
     """The spatial reliability map of a training sample: the target's ``box`` mask (:func:`box_mask`),
     and with a per-pixel target ``probability`` (``(T_h, T_w)``, the colour histograms') only the
     box's cells whose mean probability is at least half the box's highest; the box itself when that
-    leaves fewer than ``min_share`` of its cells (CSRT falls back to its default mask likewise)."""
+    leaves fewer than ``min_share`` of its cells (CSRT falls back to its default mask below 5% of
+    the target's area; a quarter here, docs/deviations.md)."""
     if probability is None:
         return box
     hc, wc = box.shape
@@ -97,3 +102,42 @@ def reliability_mask(box: np.ndarray, probability: np.ndarray | None, cell: int,
         return box
     reliable = box * (cells >= 0.5 * inside.max())
     return reliable if reliable.sum() >= min_share * box.sum() else box
+
+
+class SpatialReliability:
+    """The spatial reliability map of each training sample of one target (``dcf.csr_mask``):
+    ``"segment"`` (:func:`reliability_mask` of the target's box and its own colour histograms, a
+    :class:`~caftrack.classifiers.color_model.ColorModel` of the whole box learned at ``rate``),
+    ``"box"`` (the box) or ``"all"`` (no constraint: :meth:`mask` gives None)."""
+
+    def __init__(self, mode: str, color: bool, rate: float):
+        self.mode = mode
+        self.rate = rate
+        self.colors = ColorModel(color=color, inner=0.0) if mode == "segment" else None
+
+    def start(self, patch: np.ndarray, window: SearchWindow, box) -> None:
+        """The first frame's histograms: the target's 0-based image ``box`` in ``window``'s ``patch``."""
+        if self.colors is not None:
+            self.colors.learn(patch, window, box)
+
+    def learn(self, patch: np.ndarray, window: SearchWindow, box) -> None:
+        """Blend in a frame's histograms at ``rate``."""
+        if self.colors is not None:
+            self.colors.learn(patch, window, box, self.rate)
+
+    def mask(self, patch: np.ndarray, window: SearchWindow, box, shift: tuple[float, float],
+             shape: tuple[int, int], cell: int) -> np.ndarray | None:
+        """The ``shape`` (cells) map of the sample whose target, the image ``box`` in ``window``, sits
+        ``shift`` template pixels off the centre of ``patch``: centred (the sample is learned with
+        that shift undone), the box at its size in the window."""
+        if self.mode == "all":
+            return None
+        th, tw = patch.shape[:2]
+        kx, ky = window.scale
+        cells = box_mask(shape, cell, ((tw - 1) / 2, (th - 1) / 2), (box[2] * kx, box[3] * ky))
+        if self.colors is None:
+            return cells
+        back = np.array([[1, 0, -shift[0]], [0, 1, -shift[1]]], np.float32)  # the target to the centre
+        probability = cv2.warpAffine(self.colors.probability(patch).astype(np.float32), back, (tw, th),
+                                     flags=cv2.INTER_NEAREST, borderValue=0.0)
+        return reliability_mask(cells, probability, cell)

@@ -46,19 +46,21 @@ from .config import RecoveryConfig
 class Recovery:
     """The lost / found state of one target (module docstring)."""
 
-    def __init__(self, settings: RecoveryConfig):
+    def __init__(self, settings: RecoveryConfig, start: torch.Tensor | None = None):
         self.settings = settings
         self.low = 0  # frames in a row with the fused confidence below the threshold
-        #: the last estimate whose confidence was at or above the threshold (``last_seen``)
-        self.seen: torch.Tensor | None = None
+        #: the last estimate whose confidence was at or above the threshold (``last_seen``): the
+        #: first frame's state (``start``, the given box) until a later frame is confident
+        self.seen: torch.Tensor | None = None if start is None else start.clone()
 
     @property
     def lost(self) -> bool:
         return self.low >= self.settings.frames
 
     def search(self, view: FrameView, classifiers: Sequence[Classifier], previous: torch.Tensor) -> Proposal | None:
-        """While lost (and enabled): the own track's find or the best whole-frame find, under the
-        rules of the module docstring, else None."""
+        """While lost (and enabled): the own track's find or the best of the whole-frame find and
+        (``last_seen``) the find where the target was last seen, under the rules of the module
+        docstring, else None."""
         s = self.settings
         if not (s.enabled and self.lost) or (self.low - s.frames) % s.every:
             return None

@@ -181,7 +181,7 @@ class CAFTracker(Tracker):
         self._pf = ParticleFilter(state, cfg.particles.num_particles, cfg.particles.transition_std, self._gen,
                                   cfg.particles.resample_every_frame)
         self._motion = MotionModel(cfg.motion, state, self._gen)
-        self._recovery = Recovery(cfg.recovery)
+        self._recovery = Recovery(cfg.recovery, state)
         self._estimate = state.clone()
         self._frames = 1
 
