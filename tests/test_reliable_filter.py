@@ -12,8 +12,13 @@ import pytest
 
 from caftrack.bench.datasets import load_folder_sequence
 from caftrack.classifiers.correlation_filter import CorrelationFilter, ReliableCorrelationFilter, gaussian_label
-from caftrack.classifiers.reliable_filter import (SpatialReliability, box_mask, channel_reliability, csr_filter,
-                                                  reliability_mask)
+from caftrack.classifiers.reliable_filter import (
+    SpatialReliability,
+    box_mask,
+    channel_reliability,
+    csr_filter,
+    reliability_mask,
+)
 from caftrack.classifiers.search_window import SearchWindow
 from caftrack.foundation.boxes import iou_many
 from caftrack.foundation.errors import ConfigError
