@@ -265,10 +265,8 @@ class CorrelationFilterClassifier(Classifier):
                          learn: bool = True) -> None:
         """``dcf.solver = "csr"``: the spatial reliability map of the sample about to be learned
         (:meth:`~caftrack.classifiers.reliable_filter.SpatialReliability.mask`, from the histograms
-        before this frame's), then (``learn``) its histograms learn the sample; nothing for "dsst"."""
-        if self.reliability is None:
-            return
-        assert isinstance(self.filter, ReliableCorrelationFilter)
+        before this frame's), then (``learn``) its histograms learn the sample."""
+        assert self.reliability is not None and isinstance(self.filter, ReliableCorrelationFilter)
         self.filter.mask = self.reliability.mask(patch, window, box, shift, self.filter.shape, self.config.window.cell)
         if learn:
             self.reliability.learn(patch, window, box)
@@ -287,17 +285,18 @@ class CorrelationFilterClassifier(Classifier):
 
     def learn(self, view, estimate, step):
         rate = self.config.dcf.learning_rate
-        box = state_to_box(estimate)
         if self.config.window.learn_from_look:  # the look's window, shifted to the estimate
             uv = self.window.to_template(estimate[None, :2].numpy().astype(np.float64))[0]
             tw, th = self.windows.template
             shift = (uv[0] - (tw - 1) / 2, uv[1] - (th - 1) / 2)
-            self._reliability_map(view.cut(self.window), self.window, box, shift)
+            if self.reliability is not None:
+                self._reliability_map(view.cut(self.window), self.window, state_to_box(estimate), shift)
             self.filter.learn_last_look(shift, rate)
         else:
             window = self.windows.at(estimate)
             patch = view.cut(window)
-            self._reliability_map(patch, window, box, (0.0, 0.0))
+            if self.reliability is not None:
+                self._reliability_map(patch, window, state_to_box(estimate), (0.0, 0.0))
             self.filter.learn(patch, rate)
         self.filter.peak_reference.follow(self.peak_value)
         return False

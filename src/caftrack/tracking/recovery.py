@@ -84,11 +84,11 @@ class Recovery:
         return max(finds, key=lambda p: float(p.score or 0.0)) if finds else None
 
     def observe(self, confidence: float, estimate: torch.Tensor | None = None) -> None:
-        """The frame's confidence (the signal of loss) and its estimate (kept as the place last
-        seen while the confidence is at or above the threshold)."""
+        """The frame's confidence (the signal of loss) and its estimate (kept, with ``last_seen``,
+        as the place last seen while the confidence is at or above the threshold)."""
         if confidence < self.settings.threshold:
             self.low += 1
         else:
             self.low = 0
-            if estimate is not None:
+            if estimate is not None and self.settings.last_seen:
                 self.seen = estimate.clone()
