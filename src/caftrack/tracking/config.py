@@ -203,7 +203,7 @@ class RecoveryConfig(Section):
     #: whose confidence was at or above ``threshold``) at the size it had there, with no
     #: enlargement; its find is held to the whole-frame find's rules. An occluded target often
     #: comes back where it went behind the occluder, and the whole-frame search enlarges its crops
-    #: to cover a large frame (a 21 x 26 px car in a 1024 x 540 frame is searched at 2.3 times its size)
+    #: to cover a large frame (a 20 x 23 px car in a 1024 x 540 frame is searched at 2.4 times its size)
     last_seen: bool = setting(False)
     #: caf-plus 0.10 (issue 31, "target absent" as an answer): the tracker answers
     #: ``TrackResult.present = False`` on a frame whose confidence (the loss signal: the max fused
