@@ -44,9 +44,9 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "src"))
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
-from speed import find_sequence, header  # noqa: E402
+from speed import find_sequence, header, run_main  # noqa: E402
 
-from caftrack.registry import make_tracker, split_top_level  # noqa: E402
+from caftrack.registry import make_tracker, parse, split_top_level  # noqa: E402
 
 #: the encoder and sigmoid unit of one auto-encoder classifier (Fig. 2): multiply-adds per patch
 ENCODER_MACS = 1024 * 500 + 500 * 100 + 100
@@ -131,6 +131,7 @@ def main() -> None:
     ap.add_argument("--frames", type=int, default=300)
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args()
+    parse(args.tracker)  # a bad name or setting is reported before any frame is read
     header()  # torch, threads, load, and the CPU's features line
     stages: dict[str, list[float]] = defaultdict(list)
     n_frames = updates = 0
@@ -206,4 +207,4 @@ def fine_tune_macs(samples: int, iterations: int, solver: str) -> float:
     return s * d * h1 + s * s * d + iterations * (s * s * h1 + 3 * s * (h1 * h2 + h2)) + h1 * s * d
 
 if __name__ == "__main__":
-    main()
+    run_main(main)

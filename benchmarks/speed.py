@@ -46,8 +46,9 @@ sys.path.insert(0, str(ROOT / "src"))
 from caftrack.bench.datasets import load_folder_sequence, load_otb_sequence  # noqa: E402
 from caftrack.foundation.boxes import iou_many  # noqa: E402
 from caftrack.foundation.cpu import features_line  # noqa: E402
+from caftrack.foundation.errors import CaftrackError  # noqa: E402
 from caftrack.foundation.openmp_spin import shorten_openmp_spin  # noqa: E402
-from caftrack.registry import make_tracker, split_top_level  # noqa: E402
+from caftrack.registry import make_tracker, parse, split_top_level  # noqa: E402
 
 
 def find_sequence(name: str):
@@ -196,6 +197,8 @@ def main() -> None:
     ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--long", type=int, default=None, help="track a synthetic N-frame video and print RSS")
     args = ap.parse_args()
+    for name in [args.tracker] + (split_top_level(args.vs) if args.vs else []):
+        parse(name)  # a bad name or setting is reported before any frame is read
 
     import torch
 
@@ -216,5 +219,14 @@ def main() -> None:
             per_stage(args, seq, frames)
 
 
+def run_main(entry) -> None:
+    """Run ``entry()``; bad input (a tracker name, a setting, a sequence) ends it with one line and exit code 2."""
+    try:
+        entry()
+    except CaftrackError as err:
+        print(f"error: {err}", file=sys.stderr)
+        sys.exit(2)
+
+
 if __name__ == "__main__":
-    main()
+    run_main(main)
