@@ -2,7 +2,7 @@
 """The caf-plus ablation table (or ``--per-sequence`` scores) from ``caftrack bench`` run folders.
 
     python benchmarks/ablation_table.py RUNS [RUNS ...] --root ../shared/data/otb/sequences \
-        [--trackers caf-plus,'caf-plus[velocity=0.0]',...] [--labels FILE.tsv]
+        [--trackers caf-plus,'caf-plus[velocity=0.0]',...] [--labels FILE.tsv] [--per-sequence | --oracle]
 
 For every tracker found (or named) in the run folders: OPE success AUC and precision at 20 px,
 the mean over the sequences for each seed, then the mean and the sample std over the seeds, on
@@ -12,6 +12,12 @@ Suv) and the six new ones. Sequences outside both splits count in "all" only. Th
 robustness (:mod:`caftrack.bench.robustness`): how many targets each tracker ends below 0.40 AUC
 (mean over its seeds), its worst three, and which of its failures another tracker of the table
 holds at 0.55 or more. Markdown on stdout. ``--labels`` maps a tracker name to a label (``name<TAB>label`` lines).
+
+``--oracle`` prints instead, per set, each tracker's AUC / P@20 (the mean over its seeds) beside two
+upper bounds on choosing between the trackers (:mod:`caftrack.bench.oracle`): the per-sequence
+oracle (on each sequence the best tracker's seed-mean AUC, and separately the best seed-mean P@20)
+and the per-frame oracle (on each frame the box that overlaps the truth most; for seed k, each
+tracker's seed k modulo its number of seeds, so a deterministic tracker's one seed pairs with all).
 
 Every tracker is scored on the same sequences: those of the run folders that each of them has
 results for with every seed (ground truth from ``--root``). When some are missing (a run on a
@@ -34,6 +40,7 @@ sys.path.insert(0, str(ROOT / "src"))
 from caftrack.bench.datasets import load_otb_sequence  # noqa: E402
 from caftrack.bench.formats import find_results_file  # noqa: E402
 from caftrack.bench.layout import job_dir, list_seeds, result_names, run_trackers  # noqa: E402
+from caftrack.bench.oracle import frame_oracle, sequence_oracle  # noqa: E402
 from caftrack.bench.robustness import robustness  # noqa: E402
 from caftrack.bench.scoring import score_folder  # noqa: E402
 from caftrack.foundation.errors import CaftrackError, DatasetError  # noqa: E402
@@ -100,8 +107,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--root", required=True, type=Path)
     ap.add_argument("--trackers", default=None)
     ap.add_argument("--labels", type=Path, default=None)
-    ap.add_argument("--per-sequence", action="store_true",
-                    help="instead: one row per sequence, mean AUC / P@20 over the seeds for each tracker")
+    what = ap.add_mutually_exclusive_group()
+    what.add_argument("--per-sequence", action="store_true",
+                      help="instead: one row per sequence, mean AUC / P@20 over the seeds for each tracker")
+    what.add_argument("--oracle", action="store_true",
+                      help="instead: per set, each tracker beside the per-sequence and per-frame oracles over them")
     args = ap.parse_args(argv)
     try:
         table(args)
@@ -147,6 +157,9 @@ def table(args: argparse.Namespace) -> None:
     if args.per_sequence:
         per_sequence(found, names, gt, labels)
         return
+    if args.oracle:
+        oracles(found, names, gt, groups, labels)
+        return
     print("| tracker | seeds | " + " | ".join(f"{g} {len(ns)}: AUC | P@20" for g, ns in groups.items()) + " |")
     print("| --- | --- |" + " --- | --- |" * len(groups))
     mean_auc = {}
@@ -167,6 +180,29 @@ def table(args: argparse.Namespace) -> None:
             held = f"; held by another: {', '.join(r.held_by_others)}" if r.held_by_others else ""
             cells.append(r.cell() + held)
         print(f"| {labels.get(t, f'`{t}`')} | " + " | ".join(cells) + " |")
+
+
+def oracles(found: dict, names: list[str], gt: dict, groups: dict, labels: dict) -> None:
+    """Per set: each tracker's seed-mean AUC / P@20, the per-sequence and the per-frame oracle (module docstring)."""
+    per = {t: seed_scores(found[t], t, gt) for t in names}
+    mean = {t: {n: (np.mean([p.sequences[n].auc for p in per[t]]),
+                    np.mean([p.sequences[n].precision20 for p in per[t]])) for n in gt} for t in names}
+    seeds = max(len(v) for v in per.values())
+    frame = {n: [frame_oracle([per[t][k % len(per[t])].sequences[n] for t in names]) for k in range(seeds)]
+             for n in gt}
+    print("| set | " + " | ".join(labels.get(t, f"`{t}`") for t in names)
+          + " | per-sequence oracle | per-frame oracle |")
+    print("| --- |" + " --- |" * (len(names) + 2))
+    for g, ns in groups.items():
+        if not ns:
+            continue
+        cells = [f"{np.mean([mean[t][n][0] for n in ns]):.3f} / {np.mean([mean[t][n][1] for n in ns]):.3f}"
+                 for t in names]
+        by_seq = [np.mean([sequence_oracle({t: mean[t][n][j] for t in names})[1] for n in ns]) for j in (0, 1)]
+        by_frame = [np.mean([np.mean([f.auc for f in frame[n]]) for n in ns]),
+                    np.mean([np.mean([f.precision20 for f in frame[n]]) for n in ns])]
+        print(f"| {g} {len(ns)} | " + " | ".join(cells) + f" | {by_seq[0]:.3f} / {by_seq[1]:.3f} | "
+              f"{by_frame[0]:.3f} / {by_frame[1]:.3f} |")
 
 
 if __name__ == "__main__":

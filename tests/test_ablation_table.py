@@ -80,3 +80,19 @@ def test_no_sequence_in_common_or_no_ground_truth_is_a_one_line_error(runs, tmp_
     proc = table(runs / "r1", "--root", tmp_path)  # no sequence folders there
     err = [ln for ln in proc.stderr.splitlines() if ln.strip()]
     assert proc.returncode == 2 and len(err) == 1 and "sequence SynA" in err[0]
+
+
+def test_the_oracle_table_bounds_every_tracker(runs):
+    """``--oracle`` on the one sequence both runs have (SynB): the per-sequence oracle is the better
+    tracker's score, and the per-frame oracle's AUC is at least that (its boxes are chosen by overlap,
+    so its P@20 need not be)."""
+    proc = table(runs / "r1", runs / "r2", "--root", runs / "data", "--oracle")
+    assert proc.returncode == 0, proc.stderr
+    lines = proc.stdout.splitlines()
+    assert lines[0] == "| set | `opencv-kcf` | `opencv-mosse` | per-sequence oracle | per-frame oracle |"
+    row = lines[2].strip("| ").split(" | ")
+    assert row[0] == "all 1"
+    (kcf, mosse, by_seq, by_frame) = [tuple(map(float, c.split(" / "))) for c in row[1:]]
+    assert by_seq == (max(kcf[0], mosse[0]), max(kcf[1], mosse[1]))
+    assert by_frame[0] >= by_seq[0] - 1e-3
+    assert len(lines) == 3  # the splits are empty for the synthetic names: no row for them

@@ -154,6 +154,13 @@ def score_sequence(name: str, results, ground_truth) -> SequenceScore:
     errors[~valid] = -1.0
     ious = np.full(len(gt), -1.0)
     ious[valid] = iou_many(res[valid], gt[valid])
+    return score_frames(name, ious, errors)
+
+
+def score_frames(name: str, ious: np.ndarray, errors: np.ndarray) -> SequenceScore:
+    """The curves of rule 4 from per-frame overlaps and centre errors (-1 on invalid ground-truth
+    frames), as :func:`score_sequence` computes them after rules 1-3."""
+    ious, errors = np.asarray(ious, dtype=float), np.asarray(errors, dtype=float)
     with np.errstate(invalid="ignore"):
         success = (ious[None, :] > SUCCESS_THRESHOLDS[:, None]).mean(axis=1)
         precision = (errors[None, :] <= PRECISION_THRESHOLDS[:, None]).mean(axis=1)
