@@ -72,6 +72,12 @@ def seed_means(per_seed: list, names: list[str]) -> np.ndarray:
                         np.mean([ts.sequences[n].precision20 for n in names])] for ts in per_seed])
 
 
+def sequence_means(per_seed: list, names) -> dict[str, tuple[float, float]]:
+    """Each sequence of ``names``: its AUC and P@20, each the mean over the seeds of ``per_seed``."""
+    return {n: (float(np.mean([ts.sequences[n].auc for ts in per_seed])),
+                float(np.mean([ts.sequences[n].precision20 for ts in per_seed]))) for n in names}
+
+
 def cell(v: np.ndarray, j: int) -> str:
     if v.size == 0 or not np.isfinite(v[:, j]).all():
         return "-"
@@ -91,9 +97,7 @@ def per_sequence(found: dict, names: list[str], gt: dict, labels: dict) -> None:
     """One row per sequence (tuning split marked), cells ``AUC / P@20`` averaged over the seeds."""
     cells = {}
     for t in names:
-        per = seed_scores(found[t], t, gt)
-        cells[t] = {n: (np.mean([p.sequences[n].auc for p in per]), np.mean([p.sequences[n].precision20 for p in per]))
-                    for n in gt}
+        cells[t] = sequence_means(seed_scores(found[t], t, gt), gt)
     print("| sequence | split | " + " | ".join(labels.get(t, t) for t in names) + " |")
     print("| --- | --- |" + " --- |" * len(names))
     for n in sorted(gt, key=lambda s: (split_of(s), s)):
@@ -168,7 +172,7 @@ def table(args: argparse.Namespace) -> None:
         means = [seed_means(per, ns) for ns in groups.values()]
         print(f"| {labels.get(t, f'`{t}`')} | {len(means[0])} | "
               + " | ".join(f"{cell(m, 0)} | {cell(m, 1)}" for m in means) + " |")
-        mean_auc[t] = {n: float(np.mean([p.sequences[n].auc for p in per])) for n in all_names}
+        mean_auc[t] = {n: v[0] for n, v in sequence_means(per, all_names).items()}
     print()
     print("| tracker | " + " | ".join(f"{g} {len(ns)}: robustness" for g, ns in groups.items()) + " |")
     print("| --- |" + " --- |" * len(groups))
@@ -185,8 +189,7 @@ def table(args: argparse.Namespace) -> None:
 def oracles(found: dict, names: list[str], gt: dict, groups: dict, labels: dict) -> None:
     """Per set: each tracker's seed-mean AUC / P@20, the per-sequence and the per-frame oracle (module docstring)."""
     per = {t: seed_scores(found[t], t, gt) for t in names}
-    mean = {t: {n: (np.mean([p.sequences[n].auc for p in per[t]]),
-                    np.mean([p.sequences[n].precision20 for p in per[t]])) for n in gt} for t in names}
+    mean = {t: sequence_means(per[t], gt) for t in names}
     seeds = max(len(v) for v in per.values())
     frame = {n: [frame_oracle([per[t][k % len(per[t])].sequences[n] for t in names]) for k in range(seeds)]
              for n in gt}

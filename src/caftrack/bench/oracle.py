@@ -39,7 +39,7 @@ def frame_oracle(scores: Sequence[SequenceScore]) -> SequenceScore:
                               f"({', '.join(str(len(s.ious)) for s in scores)})")
     ious = np.stack([s.ious for s in scores])
     errors = np.stack([s.errors for s in scores])
-    best = np.lexsort((np.arange(len(scores))[:, None].repeat(ious.shape[1], 1), errors, -ious), axis=0)[0]
+    best = np.lexsort((errors, -ious), axis=0)[0]  # a stable sort: of equal keys, the first tracker
     frames = np.arange(ious.shape[1])
     return score_frames(scores[0].name, ious[best, frames], errors[best, frames])
 
